@@ -69,24 +69,13 @@ class Pipeline:
         """Run every stage on one frame set; stage times in ``timings_ms``."""
         t0 = time.perf_counter()
         masks = self.segmenter.apply(list(fs.images))
-        t1 = time.perf_counter()
-        hull = self.carver.carve(masks)
-        t2 = time.perf_counter()
-        fit = self.tracker.update(hull, fs.t)
-        t3 = time.perf_counter()
-        pose, events = (None, [])
-        if self.interpreter is not None:
-            pose, events = self.interpreter.update(fit, fs.t, fs.index)
-        t4 = time.perf_counter()
-        return FrameResult(
-            index=fs.index, t=fs.t, arrival=fs.arrival, masks=masks, hull=hull, fit=fit, pose=pose,
-            events=list(events),
-            timings_ms={"segment": (t1 - t0) * 1e3, "carve": (t2 - t1) * 1e3,
-                        "fit": (t3 - t2) * 1e3, "interpret": (t4 - t3) * 1e3},
-        )
+        seg_ms = (time.perf_counter() - t0) * 1e3
+        res = self.process_masks(fs.index, fs.t, masks, arrival=fs.arrival)
+        res.timings_ms = {"segment": seg_ms, **res.timings_ms}
+        return res
 
-    def process_masks(self, index: int, t: float, masks: list) -> FrameResult:
-        """Like :meth:`process` from given silhouettes (e.g. the synthetic world's true masks)."""
+    def process_masks(self, index: int, t: float, masks: list, *, arrival: float = 0.0) -> FrameResult:
+        """The stages after segmentation, from given silhouettes (e.g. the synthetic world's true masks)."""
         t1 = time.perf_counter()
         hull = self.carver.carve(masks)
         t2 = time.perf_counter()
@@ -96,7 +85,7 @@ class Pipeline:
         if self.interpreter is not None:
             pose, events = self.interpreter.update(fit, t, index)
         t4 = time.perf_counter()
-        return FrameResult(index=index, t=t, arrival=0.0, masks=masks, hull=hull, fit=fit, pose=pose,
+        return FrameResult(index=index, t=t, arrival=arrival, masks=masks, hull=hull, fit=fit, pose=pose,
                            events=list(events),
                            timings_ms={"carve": (t2 - t1) * 1e3, "fit": (t3 - t2) * 1e3, "interpret": (t4 - t3) * 1e3})
 
