@@ -33,12 +33,40 @@ from bodypad.models import (
     Rig,
     SkeletonFrame,
 )
+from bodypad.models.events import (
+    CommandEvent,
+    EventsOverflowEvent,
+    FramesDroppedEvent,
+    PluginDisabledEvent,
+    PoseChangedEvent,
+)
+from bodypad.models.grammar import GrammarSpec
+from bodypad.pad import Pad, PadState, open
+from bodypad.pipeline.grammars import CallbackGrammar, Grammar, History, Observation, PatternGrammar, load_grammar
+from bodypad.pipeline.interpret import PoseClassifier, classify_pose
 from bodypad.plugins import make_plugin_manager
 
 __version__ = "0.1.0"
 
 __all__ = [
     "__version__",
+    "open",
+    "Pad",
+    "PadState",
+    "load_grammar",
+    "GrammarSpec",
+    "Grammar",
+    "PatternGrammar",
+    "CallbackGrammar",
+    "Observation",
+    "History",
+    "classify_pose",
+    "PoseClassifier",
+    "CommandEvent",
+    "PoseChangedEvent",
+    "FramesDroppedEvent",
+    "EventsOverflowEvent",
+    "PluginDisabledEvent",
     "hookimpl",
     "make_plugin_manager",
     "Camera",

@@ -17,6 +17,7 @@ def schema_models() -> dict[str, Any]:
     from bodypad.models.camera import CameraSpec, Rig
     from bodypad.models.config import PadConfig
     from bodypad.models.events import EventAdapter
+    from bodypad.models.grammar import GrammarSpec
     from bodypad.models.grid import VoxelGridSpec
     from bodypad.models.pose import Pose
     from bodypad.models.skeleton import SkeletonFrame
@@ -30,6 +31,7 @@ def schema_models() -> dict[str, Any]:
         "pose": Pose,
         "event": EventAdapter,
         "pad-config": PadConfig,
+        "grammar": GrammarSpec,
     }
 
 
