@@ -1,0 +1,1 @@
+"""Bundled plugin: network cameras (MJPEG over HTTP, RTSP) through OpenCV/FFmpeg."""

@@ -1,0 +1,1 @@
+"""Bundled plugin: live USB cameras through OpenCV (scheme ``camera``)."""
