@@ -19,6 +19,7 @@ from bodypad.errors import BodypadInputError
 __all__ = ["main", "COMMANDS"]
 
 COMMANDS: tuple[str, ...] = (
+    "demo",
     "schemas",
     "eval_cmd",
     "bench_cmd",
