@@ -93,8 +93,10 @@ class PadState:
 class DeviceEvents:
     """Camera, player and tracking events from consecutive frame results (no threads; testable alone)."""
 
-    def __init__(self, camera_names: Sequence[str]) -> None:
+    def __init__(self, camera_names: Sequence[str], *, cameras: bool = True) -> None:
+        """``cameras=False``: the backend reports camera events itself (``pop_events``); only track status."""
         self.names = list(camera_names)
+        self.cameras = cameras
         self.connected: list[bool | None] = [None] * len(self.names)
         self.missing = [0] * len(self.names)
         self.tracked = False
@@ -108,6 +110,9 @@ class DeviceEvents:
             ok = bool(present[c]) if c < len(present) else False
             if status and name in status and status[name].get("connected") is False:
                 ok = False
+            if not self.cameras:
+                self.connected[c] = bool((status or {}).get(name, {}).get("connected", ok))
+                continue
             self.missing[c] = 0 if ok else self.missing[c] + 1
             if ok and self.connected[c] is not True:
                 self.connected[c] = True
@@ -176,7 +181,8 @@ class Pad:
         self.grammars = [g.name for g in grammars]
         self._owns_backend = owns_backend
         self._observers = _Observers(getattr(registry, "pm", None))
-        self._device = DeviceEvents(self.rig.names)
+        self._backend_events = callable(getattr(backend, "pop_events", None))
+        self._device = DeviceEvents(self.rig.names, cameras=not self._backend_events)
         self._events: deque[BaseEvent] = deque()
         self._cond = threading.Condition()
         self._overflow = 0
@@ -387,6 +393,8 @@ class Pad:
         if dropped > self._dropped_reported:
             events.append(FramesDroppedEvent(t=fs.t, frame=fs.index, count=dropped - self._dropped_reported, reason="stale"))
             self._dropped_reported = dropped
+        if self._backend_events:  # camera hot-plug and capture drops, as the backend saw them
+            events.extend(self.backend.pop_events())
         res = self.pipeline.process(fs)
         status = self.backend.status() if hasattr(self.backend, "status") else {}
         fit = res.fit
