@@ -108,3 +108,57 @@ def test_netcam_scheme_takes_several_urls_and_validates_them(frames):
         registry.backend("netcam")("netcam://", rig=None, config=cfg)
     with pytest.raises(SourceError, match="unknown option"):
         registry.backend("netcam")("netcam://?url=http%3A%2F%2Fa%2Fb&widht=3", rig=None, config=cfg)
+
+
+class _StubPipeline:
+    """Stands in for the vision pipeline: the pad's camera events come from frame presence and status."""
+
+    def __init__(self, rig, config, registry, interpreter=None):
+        self.n = len(rig.cameras)
+
+    def process(self, fs):
+        from bodypad.pipeline.types import FrameResult
+
+        return FrameResult(index=fs.index, t=fs.t, arrival=fs.arrival, masks=[None] * self.n, hull=None, fit=None)
+
+
+def test_pad_on_two_phones_reports_one_lost_and_back_and_keeps_running(frames):
+    import bodypad
+    from urllib.parse import quote
+
+    cfg = PadConfig(capture=CaptureConfig(read_timeout_s=1.0, open_timeout_s=2.0, reconnect_s=0.1, min_cameras=1,
+                                          sync_tolerance_s=0.05))
+    a = MjpegServer(frames, fps=30.0).start()
+    b = MjpegServer(frames, fps=30.0).start()
+    try:
+        uri = f"netcam://?url={quote(a.url, safe='')}&url={quote(b.url, safe='')}"
+        with bodypad.open(uri, config=cfg, pipeline=_StubPipeline) as pad:
+            seen = []
+
+            def until(pred):
+                deadline = time.monotonic() + GUARD_S
+                while time.monotonic() < deadline:
+                    ev = pad.wait(timeout=0.2)
+                    if ev is not None:
+                        seen.append(ev)
+                    seen.extend(pad.poll())
+                    if pred():
+                        return
+                raise AssertionError(f"condition not met; events: {[(e.type, getattr(e, 'camera', '')) for e in seen]}")
+
+            def has(kind, cam):
+                return any(e.type == kind and getattr(e, "camera", None) == cam for e in seen)
+
+            until(lambda: has("camera_connected", "cam_01") and has("camera_connected", "cam_02"))
+            b.stop()
+            until(lambda: has("camera_lost", "cam_02"))
+            frames_at_loss = pad.state.frames_processed
+            b = MjpegServer(frames, port=b.port, fps=30.0).start()
+            n_conn = sum(1 for e in seen if e.type == "camera_connected" and e.camera == "cam_02")
+            until(lambda: sum(1 for e in seen if e.type == "camera_connected" and e.camera == "cam_02") > n_conn)
+            assert pad.state.running and pad.state.frames_processed > frames_at_loss
+            assert not has("camera_lost", "cam_01")
+            assert pad.state.cameras["cam_02"]["connected"]
+    finally:
+        a.stop()
+        b.stop()

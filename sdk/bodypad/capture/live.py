@@ -18,8 +18,9 @@ Building blocks, from the bottom:
 Events for the pad: :meth:`LiveBackend.pop_events` returns (and clears) the
 ``camera_connected`` / ``camera_lost`` / ``frames_dropped`` events (models of
 ``bodypad.models.events``) since the last call; :meth:`LiveBackend.status`
-gives per-camera ``connected``, ``fps``, ``drops``, ``missing``, ``skew_s``,
-``granted``, ``reconnects`` and ``error`` for the pad's state. Times (``t`` of
+gives per-camera ``connected``, ``fps``, ``drops`` (and ``drops_by_reason``),
+``missing``, ``skew_s``, ``granted``, ``reconnects`` and ``reason`` (why it is
+not connected) for the pad's state. Times (``t`` of
 frame sets and events) are seconds since the backend opened, monotonic.
 """
 
@@ -380,7 +381,7 @@ class LiveBackend(Backend):
         out = {}
         for r, st, label in zip(self._readers, stats, self._labels):
             out[r.name] = {"connected": r.connected, "source": label, "granted": dict(r.granted),
-                           "reconnects": r.reconnects, "error": r.error, **st}
+                           "reconnects": r.reconnects, "error": r.error, "reason": r.error, **st}
         for d in out.values():
             d["sets_stale"] = stale
             d["sets_dropped"] = dropped_sets
