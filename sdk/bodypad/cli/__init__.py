@@ -23,6 +23,7 @@ COMMANDS: tuple[str, ...] = (
     "schemas",
     "eval_cmd",
     "bench_cmd",
+    "calibrate",
 )
 """Modules of this package that each register one subcommand (in help order)."""
 
