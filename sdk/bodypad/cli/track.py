@@ -1,0 +1,158 @@
+"""``bodypad track``: recorded multi-view videos + a calibration → track JSON Lines (CONVENTIONS §5–6).
+
+Every frame is processed in order (lock-step). No clean background plate is
+needed: unless a config file says otherwise, silhouettes come from a
+background estimated from the clip itself (``segment.method = "clip_mode"``),
+and the fitter initialises from whatever stance the player starts in.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import sys
+import time
+from pathlib import Path
+from typing import Any, Iterator, TextIO
+from urllib.parse import urlencode
+
+import numpy as np
+
+__all__ = ["register", "run", "track", "frame_record"]
+
+log = logging.getLogger(__name__)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("track", help="recorded videos + calibration → skeleton track (JSON Lines)",
+                       description="Track the player in recorded multi-view videos. One --video per camera, "
+                                   "in the calibration's camera order.")
+    p.add_argument("--calibration", type=Path, required=True, metavar="FILE",
+                   help="calibration: bodypad rig, Qualisys .qca.txt, Pose2Sim/anipose TOML, OpenCV YAML/XML")
+    p.add_argument("--video", type=Path, action="append", required=True, metavar="FILE",
+                   help="a video file or image folder, once per camera")
+    p.add_argument("--out", type=Path, required=True, metavar="OUT.jsonl", help="where to write the track")
+    p.add_argument("--config", type=Path, default=None, metavar="FILE", help="pad config (TOML/JSON)")
+    p.add_argument("--grammar", default=None, help="grammar name or file for command events (default: 'default')")
+    p.add_argument("--offsets", default=None, help="per-camera frame offsets, comma-separated")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def frame_record(index: int, t: float, fit: Any, pose: Any, events: list) -> dict[str, Any]:
+    """One CONVENTIONS §5 line: frame, t, tracked, joints (metres, world; {} untracked), pose, events."""
+    from bodypad.models.skeleton import JOINT_NAMES
+
+    tracked = bool(fit is not None and fit.tracked and np.all(np.isfinite(fit.joints)))
+    joints = {n: [round(float(v), 5) for v in fit.joints[i]] for i, n in enumerate(JOINT_NAMES)} if tracked else {}
+    return {"frame": int(index), "t": round(float(t), 6), "tracked": tracked, "joints": joints,
+            "pose": pose.as_dict() if (pose is not None and tracked) else None,
+            "events": [ev.model_dump(mode="json") for ev in events]}
+
+
+class _Bar:
+    """A one-line progress bar on stderr (only when it is a terminal, or when forced)."""
+
+    def __init__(self, total: int, enabled: bool, out: TextIO = sys.stderr) -> None:
+        self.total, self.out, self.t0 = max(total, 1), out, time.perf_counter()
+        self.enabled = enabled
+
+    def update(self, done: int, tracked: int) -> None:
+        if not self.enabled:
+            return
+        frac = min(done / self.total, 1.0)
+        rate = done / max(time.perf_counter() - self.t0, 1e-9)
+        self.out.write(f"\rtrack [{'#' * int(30 * frac):<30}] {done}/{self.total} frames, "
+                       f"{tracked} tracked, {rate:4.1f} fps")
+        self.out.flush()
+
+    def done(self) -> None:
+        if self.enabled:
+            self.out.write("\n")
+            self.out.flush()
+
+
+def track(calibration: Path, videos: list[Path], *, config: Any = None, grammar: Any = None,
+          offsets: list[int] | None = None, registry: Any = None) -> Iterator[dict[str, Any]]:
+    """Yield CONVENTIONS §5 records, one per frame set of the recording, in order.
+
+    Raises :class:`bodypad.SourceError` / :class:`bodypad.RigError` for bad inputs.
+    """
+    from bodypad.models.config import load_config
+    from bodypad.pipeline.interpret import make_interpreter
+    from bodypad.pipeline.run import Pipeline
+    from bodypad.plugins import make_plugin_manager
+
+    cfg = load_config(config)
+    if config is None:
+        cfg = cfg.model_copy(update={"segment": cfg.segment.model_copy(update={"method": "clip_mode"})})
+    reg = registry if registry is not None else make_plugin_manager()
+    query = [("calibration", str(calibration))] + [("video", str(v)) for v in videos]
+    if offsets:
+        query.append(("offsets", ",".join(str(o) for o in offsets)))
+    uri = "recorded://?" + urlencode(query)
+    open_backend = reg.backend("recorded")
+    with open_backend(uri, rig=None, config=cfg) as backend:
+        interp = make_interpreter(config=cfg, registry=reg, grammar=grammar)
+        pipe = Pipeline(backend.rig, cfg, reg, interpreter=interp)
+        if cfg.segment.method == "clip_mode":  # background from frames spread over the whole clip
+            with open_backend(uri, rig=None, config=cfg) as sampler:
+                n = int(getattr(sampler, "n_frames", 0) or cfg.segment.clip.frames)
+                step = max(1, n // cfg.segment.clip.frames)
+                used = pipe.segmenter.prime(fs.images for fs in sampler if fs.index % step == 0)
+                log.info("clip background from %d frame sets (every %d)", used, step)
+        for fs in backend:
+            res = pipe.process(fs)
+            yield frame_record(fs.index, fs.t, res.fit, res.pose, res.events)
+
+
+def run(args: argparse.Namespace) -> int:
+    from bodypad.errors import SourceError
+
+    offsets = None
+    if args.offsets:
+        try:
+            offsets = [int(x) for x in args.offsets.split(",")]
+        except ValueError:
+            raise SourceError("offsets must be whole frame numbers", field="--offsets",
+                              expected="comma-separated integers", got=args.offsets) from None
+    for v in args.video:
+        if not v.exists():
+            raise SourceError("video not found", file=v)
+    total = _count_frames(args.video)
+    bar = _Bar(total, enabled=not args.quiet and sys.stderr.isatty())
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    done = tracked = 0
+    tmp = args.out.with_name(args.out.name + ".part")
+    try:
+        with tmp.open("w", encoding="utf-8") as fh:
+            for rec in track(args.calibration, list(args.video), config=args.config, grammar=args.grammar,
+                             offsets=offsets):
+                fh.write(json.dumps(rec, separators=(",", ":")) + "\n")
+                done += 1
+                tracked += rec["tracked"]
+                bar.update(done, tracked)
+        tmp.replace(args.out)
+    finally:
+        bar.done()
+        if tmp.exists():
+            tmp.unlink()
+    print(f"bodypad track: {done} frames, {tracked} tracked ({100.0 * tracked / max(done, 1):.0f} %) → {args.out}",
+          file=sys.stderr)
+    return 0
+
+
+def _count_frames(videos: list[Path]) -> int:
+    """Frames in the shortest video (for the progress bar; 0 if unknown)."""
+    import cv2
+
+    counts = []
+    for v in videos:
+        if v.is_dir():
+            counts.append(sum(1 for p in v.iterdir() if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp")))
+            continue
+        cap = cv2.VideoCapture(str(v))
+        counts.append(int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) if cap.isOpened() else 0)
+        cap.release()
+    return min(counts) if counts else 0
