@@ -20,6 +20,7 @@ __all__ = ["main", "COMMANDS"]
 
 COMMANDS: tuple[str, ...] = (
     "demo",
+    "track",
     "schemas",
     "eval_cmd",
     "bench_cmd",
