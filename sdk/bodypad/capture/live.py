@@ -20,8 +20,13 @@ Events for the pad: :meth:`LiveBackend.pop_events` returns (and clears) the
 ``bodypad.models.events``) since the last call; :meth:`LiveBackend.status`
 gives per-camera ``connected``, ``fps``, ``drops`` (and ``drops_by_reason``),
 ``missing``, ``skew_s``, ``granted``, ``reconnects`` and ``reason`` (why it is
-not connected) for the pad's state. Times (``t`` of
-frame sets and events) are seconds since the backend opened, monotonic.
+not connected) for the pad's state.
+
+Time: every time a live backend gives out — ``FrameSet.t`` (the arrival of
+the set's earliest frame), ``FrameSet.meta["frame_t"]`` (each camera's
+frame arrival), event ``t`` — is seconds since the backend opened on the
+monotonic clock (``time.perf_counter``); ``FrameSet.arrival`` is the
+absolute ``perf_counter()`` of the set's last frame, for latency.
 """
 
 from __future__ import annotations
@@ -252,18 +257,20 @@ class CameraReader:
 
 
 def placeholder_rig(names: Sequence[str], *, size: tuple[int, int] = (640, 480),
+                    sizes: Sequence[tuple[int, int]] | None = None,
                     device_ids: Sequence[str | None] | None = None) -> Rig:
     """An uncalibrated rig for live cameras (to record, view or calibrate before a calibration exists).
 
     Each camera gets a nominal pinhole (fx = fy = width, centred principal
-    point) and no extrinsics; ``metadata["calibrated"] = False`` says so.
+    point) for ``size`` (or its entry of ``sizes``, (width, height) pixels)
+    and no extrinsics; ``metadata["calibrated"] = False`` says so.
     """
-    w, h = size
-    cams = [
-        CameraSpec(name=n, size=(w, h), matrix=[[float(w), 0.0, (w - 1) / 2], [0.0, float(w), (h - 1) / 2], [0.0, 0.0, 1.0]],
-                   device_id=(device_ids[i] if device_ids else None))
-        for i, n in enumerate(names)
-    ]
+    cams = []
+    for i, n in enumerate(names):
+        w, h = sizes[i] if sizes is not None else size
+        cams.append(CameraSpec(
+            name=n, size=(w, h), matrix=[[float(w), 0.0, (w - 1) / 2], [0.0, float(w), (h - 1) / 2], [0.0, 0.0, 1.0]],
+            device_id=(device_ids[i] if device_ids else None)))
     return Rig(cameras=cams, metadata={"calibrated": False})
 
 
@@ -288,7 +295,7 @@ class LiveBackend(Backend):
         self.config = config or CaptureConfig()
         self.fps = float(fps or self.config.fps or 25.0)
         self._clock = clock
-        self._t0 = clock()
+        self._t0 = clock()  # every time inside is relative to this: frames, sets, events, recordings
         self._labels = list(labels) if labels is not None else [""] * len(sources)
         self._sync = Synchronizer(len(sources), self.config)
         self._cond = threading.Condition()
@@ -300,7 +307,7 @@ class LiveBackend(Backend):
         self._closed = False
         self._readers = [
             CameraReader(i, cam.name, fn, on_frame=self._on_frame, on_change=self._changer(cam.name),
-                         config=self.config, clock=clock)
+                         config=self.config, clock=self._now)
             for i, (cam, fn) in enumerate(zip(rig.cameras, sources))
         ]
         for r in self._readers:
@@ -308,12 +315,13 @@ class LiveBackend(Backend):
 
     # --- capture threads ---------------------------------------------------------------
 
-    def _rel(self, t: float) -> float:
-        return t - self._t0
+    def _now(self) -> float:
+        """Seconds since the backend opened (monotonic)."""
+        return self._clock() - self._t0
 
     def _changer(self, name: str) -> Callable[[bool, str], None]:
         def change(connected: bool, reason: str) -> None:
-            t = self._rel(self._clock())
+            t = self._now()
             ev = CameraConnectedEvent(t=t, camera=name) if connected else CameraLostEvent(t=t, camera=name, reason=reason)
             with self._cond:
                 self._events.append(ev)
@@ -323,7 +331,7 @@ class LiveBackend(Backend):
     def _on_frame(self, frame: TimedFrame) -> None:
         with self._cond:
             self._sync.push(frame)
-            self._collect(self._clock())
+            self._collect(self._now())
 
     def _collect(self, now: float) -> None:
         """Move closed sets into the ready queue (lock held)."""
@@ -340,28 +348,28 @@ class LiveBackend(Backend):
 
     def read(self, timeout: float | None = None) -> FrameSet | None:
         """The next synchronised set; ``None`` once closed; ``TimeoutError`` after ``timeout`` seconds without one."""
-        deadline = None if timeout is None else self._clock() + timeout
+        deadline = None if timeout is None else self._now() + timeout
         tick = self.config.sync_tolerance_s / 2
         with self._cond:
             while True:
                 if self._closed:
                     return None
-                self._collect(self._clock())
+                self._collect(self._now())
                 if self._ready:
                     s = self._ready.popleft()
                     break
-                wait = tick if deadline is None else min(tick, deadline - self._clock())
+                wait = tick if deadline is None else min(tick, deadline - self._now())
                 if wait <= 0:
                     raise TimeoutError(f"no frame set within {timeout} s")
                 self._cond.wait(wait)
             index = self._delivered
             self._delivered += 1
         images = tuple(f.image if f is not None else None for f in s.frames)
-        arrival = max(f.t for f in s.frames if f is not None)
+        arrival = self._t0 + max(f.t for f in s.frames if f is not None)
         meta = {"sync_index": s.index, "spread_s": s.spread,
-                "frame_t": [self._rel(f.t) if f is not None else None for f in s.frames],
+                "frame_t": [f.t if f is not None else None for f in s.frames],
                 "frame_seq": [f.seq if f is not None else None for f in s.frames]}
-        return FrameSet(index=index, t=self._rel(s.t), images=images, arrival=arrival, meta=meta)
+        return FrameSet(index=index, t=s.t, images=images, arrival=arrival, meta=meta)
 
     def pop_events(self) -> list:
         """Camera connected/lost and frames-dropped events since the last call, oldest first."""
@@ -371,7 +379,7 @@ class LiveBackend(Backend):
             new = drops - self._reported_drops
             self._reported_drops = drops
         if new > 0:
-            out.append(FramesDroppedEvent(t=self._rel(self._clock()), count=new, reason="sync"))
+            out.append(FramesDroppedEvent(t=self._now(), count=new, reason="sync"))
         return out
 
     def status(self) -> dict[str, dict]:

@@ -61,8 +61,10 @@ class TimedFrame:
 class SyncedSet:
     """A set of frames, one slot per camera (``None`` = absent).
 
-    ``t`` is the mean arrival time of the frames present; ``spread`` the
-    span max − min of their arrival times (≤ the tolerance), seconds.
+    ``t`` is the arrival time of its earliest frame (the window's start, as
+    the recorded-input backend defines a set's time when it regroups a
+    recording by timestamps); ``spread`` the span max − min of the arrival
+    times (≤ the tolerance), seconds.
     """
 
     index: int
@@ -81,7 +83,7 @@ class SyncedSet:
 
 @dataclass
 class CameraSyncStats:
-    """Running counters of one camera; ``skew_s`` is its mean offset from set times."""
+    """Running counters of one camera; ``skew_s`` is its mean offset (EMA) from the mean time of its sets."""
 
     frames_in: int = 0
     frames_used: int = 0
@@ -205,13 +207,14 @@ class Synchronizer:
                 if f is not None:
                     self.stats[f.camera].drops["incomplete"] += 1
             return None
-        t = float(np.mean([f.t for f in chosen if f is not None]))
+        ts = [f.t for f in chosen if f is not None]
+        mean = float(np.mean(ts))
         for f in chosen:
             if f is not None:
                 st = self.stats[f.camera]
                 st.frames_used += 1
-                st.skew_s += self._skew_alpha * ((f.t - t) - st.skew_s)
-        s = SyncedSet(index=self._next_index, t=t, frames=tuple(chosen))
+                st.skew_s += self._skew_alpha * ((f.t - mean) - st.skew_s)
+        s = SyncedSet(index=self._next_index, t=min(ts), frames=tuple(chosen))
         self._next_index += 1
         self.sets_emitted += 1
         return s
