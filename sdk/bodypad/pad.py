@@ -420,16 +420,12 @@ class Pad:
 
 
 def _load_rig(rig: Any) -> Rig | None:
+    """A :class:`Rig` from a rig object or any calibration file ``bodypad.io.rigfile.load_rig`` reads."""
     if rig is None or isinstance(rig, Rig):
         return rig
-    path = Path(rig)
-    try:
-        from bodypad.calibration import load_rig  # type: ignore[attr-defined]
-    except ImportError:
-        load_rig = None
-    if load_rig is None:
-        raise SourceError("cannot read rig files yet (bodypad.calibration.load_rig is missing)", file=path)
-    return load_rig(path)
+    from bodypad.io.rigfile import load_rig
+
+    return load_rig(Path(rig))
 
 
 def _split_scheme(source: str) -> str:
