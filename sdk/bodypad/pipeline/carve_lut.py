@@ -1,0 +1,258 @@
+"""The carving look-up tables (METHOD §3): every voxel centre projected once into every camera.
+
+Voxel numbering
+---------------
+The grid is padded up to whole blocks of ``BLOCK``³ voxels (``BLOCK = 8``).
+Inside the carver a voxel is named by an internal id: the block's C-order
+index times ``BLOCK``³ plus the voxel's Morton (Z-order) code inside its
+block. Every aligned cell of 2³, 4³ or 8³ voxels is then a contiguous run of
+ids (a level-ℓ cell is ``id >> 3ℓ``), which is what the coarse-to-fine path
+walks. Padding voxels lie outside the grid and are seen by no camera.
+:func:`ids_to_ijk` turns internal ids back into the grid's (i, j, k).
+
+Tables per camera
+-----------------
+- ``pix`` (N,) uint32: flat pixel ``v * W + u`` of the voxel centre, rounded
+  to the nearest pixel (``floor(x + 0.5)``), lens distortion included
+  (:meth:`bodypad.camera.Camera.project`). A voxel outside the image or
+  behind the camera gets the sentinel ``W * H``: that camera does not see it
+  and abstains (docs/carving.md).
+- ``indptr`` (W·H + 1,) int32 and ``voxels`` (n_seen,) uint32: the paper's
+  per-pixel voxel lists in CSR form, ids ascending within a pixel.
+- ``rects[ℓ]`` four (N >> 3ℓ,) int16 arrays ``(u0, v0, u1, v1)``: the
+  inclusive pixel rectangle holding the seen voxel centres of each level-ℓ
+  cell (``(0, 0, -1, -1)`` when the camera sees none of them).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bodypad.camera import Camera, CameraGroup
+from bodypad.errors import ResourceLimitError
+from bodypad.models.grid import VoxelGridSpec
+
+__all__ = ["BLOCK", "LEVELS", "CameraTable", "CarveLUT", "build_lut", "estimate_lut_mb", "ids_to_ijk",
+           "project_pixels"]
+
+log = logging.getLogger(__name__)
+
+BLOCK_BITS = 3
+BLOCK = 1 << BLOCK_BITS  # voxels per block edge
+LEVELS = (3, 2)  # coarse-to-fine levels with rectangles: cells of 8³ then 4³ voxels (measured best)
+_CHUNK = 1 << 14  # voxels projected at a time: small enough for the temporaries to stay in cache (measured 10× faster than 2²⁰)
+_AXIS_BITS = 10  # packed (i, j, k) per voxel: 10 bits an axis, grids up to 1024 voxels a side
+_AXIS_MASK = (1 << _AXIS_BITS) - 1
+
+
+def _morton_table() -> np.ndarray:
+    """(BLOCK³, 3) int32: Morton code inside a block → local (i, j, k)."""
+    codes = np.arange(BLOCK**3)
+    out = np.zeros((BLOCK**3, 3), np.int32)
+    for b in range(BLOCK_BITS):
+        for axis in range(3):  # bit order per level: i is the most significant of each triple
+            out[:, axis] |= ((codes >> (3 * b + 2 - axis)) & 1) << b
+    return out
+
+
+_LOCAL = _morton_table()
+
+
+def padded_blocks(shape: tuple[int, int, int]) -> tuple[int, int, int]:
+    """Blocks along (x, y, z) covering a grid of ``shape`` voxels."""
+    return tuple(-(-s // BLOCK) for s in shape)  # type: ignore[return-value]
+
+
+def ids_to_ijk(ids: np.ndarray, blocks: tuple[int, int, int]) -> np.ndarray:
+    """(M,) internal voxel ids → (M, 3) int32 grid indices (i, j, k)."""
+    ids = np.asarray(ids, np.int64)
+    b = ids >> (3 * BLOCK_BITS)
+    _, by, bz = blocks
+    bi = b // (by * bz)
+    rem = b - bi * (by * bz)
+    bj = rem // bz
+    bk = rem - bj * bz
+    out = _LOCAL[ids & (BLOCK**3 - 1)].copy()
+    out[:, 0] += (bi * BLOCK).astype(np.int32)
+    out[:, 1] += (bj * BLOCK).astype(np.int32)
+    out[:, 2] += (bk * BLOCK).astype(np.int32)
+    return out
+
+
+def project_pixels(cam: Camera, centres: np.ndarray) -> np.ndarray:
+    """(N, 3) world points, metres → (N,) int64 flat pixel ``v * W + u``, or ``W * H`` if unseen.
+
+    The one rounding rule every path uses: nearest pixel, ``floor(x + 0.5)``;
+    a point is seen when in front of the camera and its pixel is in the image.
+    """
+    w, h = cam.size
+    uv = cam.project(centres)
+    with np.errstate(invalid="ignore"):
+        ok = cam.in_image(uv) & np.isfinite(uv).all(axis=1)
+    u = np.floor(uv[:, 0] + 0.5)
+    v = np.floor(uv[:, 1] + 0.5)
+    out = np.full(len(centres), w * h, np.int64)
+    out[ok] = v[ok].astype(np.int64) * w + u[ok].astype(np.int64)
+    return out
+
+
+@dataclass
+class CameraTable:
+    """One camera's tables (see the module docstring)."""
+
+    width: int
+    height: int
+    pix: np.ndarray
+    indptr: np.ndarray
+    voxels: np.ndarray
+    rects: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
+
+    @property
+    def sentinel(self) -> int:
+        return self.width * self.height
+
+    @property
+    def nbytes(self) -> int:
+        return (self.pix.nbytes + self.indptr.nbytes + self.voxels.nbytes
+                + sum(a.nbytes for r in self.rects.values() for a in r))
+
+
+@dataclass
+class CarveLUT:
+    """All cameras' tables for one grid; ``build_s`` and ``nbytes`` are reported."""
+
+    grid: VoxelGridSpec
+    blocks: tuple[int, int, int]
+    n_ids: int
+    tables: list[CameraTable]
+    build_s: float
+    packed: np.ndarray | None = None
+    extra: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def nbytes(self) -> int:
+        return sum(t.nbytes for t in self.tables) + (0 if self.packed is None else self.packed.nbytes)
+
+    def ijk_T(self, ids: np.ndarray) -> np.ndarray:
+        """(M,) internal ids → (3, M) int32 grid indices (rows i, j, k)."""
+        if self.packed is None:
+            return np.ascontiguousarray(ids_to_ijk(ids, self.blocks).T)
+        p = self.packed[ids]
+        out = np.empty((3, len(ids)), np.int32)
+        np.bitwise_and(p, _AXIS_MASK, out=out[0], casting="unsafe")
+        np.bitwise_and(p >> _AXIS_BITS, _AXIS_MASK, out=out[1], casting="unsafe")
+        np.right_shift(p, 2 * _AXIS_BITS, out=out[2], casting="unsafe")
+        return out
+
+    def centres_T(self, ijk_T: np.ndarray) -> np.ndarray:
+        """(3, M) int grid indices → (3, M) float64 voxel centres, metres, world."""
+        out = np.empty(ijk_T.shape, np.float64)
+        for a in range(3):
+            axis = self.grid.lo[a] + (np.arange(self.grid.shape[a]) + 0.5) * self.grid.voxel_m
+            np.take(axis, ijk_T[a], out=out[a])
+        return out
+
+    @property
+    def mb(self) -> float:
+        return self.nbytes / 1e6
+
+
+def estimate_lut_mb(grid: VoxelGridSpec, sizes: list[tuple[int, int]]) -> float:
+    """Upper bound of the tables' memory, MB, for cameras of ``sizes`` (width, height) — before building.
+
+    Counts the tables (``pix`` and the CSR lists as if every camera saw every
+    voxel, ``indptr``, rectangles) and the carver's per-voxel state
+    (``count`` and ``thr``, int8). The build itself needs about 100 MB more
+    while it runs (projection in small chunks).
+    """
+    n = int(np.prod(padded_blocks(grid.shape))) * BLOCK**3
+    per_cam = [8 * n + 4 * (w * h + 1) + sum(8 * (n >> (3 * lv)) for lv in LEVELS) for w, h in sizes]
+    state = 6 * n + sum(n >> (3 * lv) for lv in LEVELS)  # packed (i, j, k) uint32, count and thr int8
+    return (sum(per_cam) + state) / 1e6
+
+
+def _raw_rects(u0: np.ndarray, v0: np.ndarray, u1: np.ndarray, v1: np.ndarray, group: int):
+    """Merge runs of ``group`` consecutive rectangles (unseen: u0 = v0 = 2¹⁵ − 1, u1 = v1 = −1)."""
+    return (u0.reshape(-1, group).min(axis=1), v0.reshape(-1, group).min(axis=1),
+            u1.reshape(-1, group).max(axis=1), v1.reshape(-1, group).max(axis=1))
+
+
+def _cell_rects(u: np.ndarray, v: np.ndarray, seen: np.ndarray) -> dict[int, tuple[np.ndarray, ...]]:
+    """Inclusive pixel rectangles of the seen voxels of the cells of every level in LEVELS → 4 × (cells,) int16."""
+    big = np.int16(2**15 - 1)
+    raw = (np.where(seen, u, big).astype(np.int16), np.where(seen, v, big).astype(np.int16),
+           np.where(seen, u, -1).astype(np.int16), np.where(seen, v, -1).astype(np.int16))
+    out = {}
+    done = 0
+    for lv in sorted(LEVELS):
+        raw = _raw_rects(*raw, 1 << (3 * (lv - done)))
+        done = lv
+        none = raw[2] < 0
+        r = tuple(a.copy() for a in raw)
+        for a, val in zip(r, (0, 0, -1, -1)):
+            a[none] = val
+        out[lv] = r
+    return out
+
+
+def build_lut(cameras: CameraGroup, grid: VoxelGridSpec, *, max_memory_mb: float) -> CarveLUT:
+    """Project every voxel centre into every camera once and build the tables.
+
+    Raises :class:`bodypad.errors.ResourceLimitError` up front, naming the
+    estimate and the limit, when the tables would not fit ``max_memory_mb``.
+    """
+    sizes = [tuple(c.size) for c in cameras]
+    est = estimate_lut_mb(grid, sizes)  # type: ignore[arg-type]
+    if est > max_memory_mb:
+        raise ResourceLimitError(
+            f"voxel grid {grid.shape} at {grid.voxel_m * 1000:.0f} mm for {len(cameras)} cameras would need "
+            f"about {est:.0f} MB of carving tables",
+            field="carve.max_memory_mb", expected=f"at most {max_memory_mb:.0f} MB", got=f"{est:.0f} MB")
+    for w, h in sizes:
+        if w * h >= 2**31 or w > 2**15 - 1 or h > 2**15 - 1:
+            raise ResourceLimitError("camera image too large for the carving tables",
+                                     expected="fewer than 32767 pixels a side", got=f"{w}×{h}")
+    t0 = time.perf_counter()
+    blocks = padded_blocks(grid.shape)
+    n = int(np.prod(blocks)) * BLOCK**3
+    shape = np.asarray(grid.shape)
+    pix = [np.empty(n, np.uint32) for _ in cameras]
+    packed = np.zeros(n, np.uint32) if max(grid.shape) <= _AXIS_MASK + 1 else None
+    for s in range(0, n, _CHUNK):
+        ids = np.arange(s, min(n, s + _CHUNK), dtype=np.int64)
+        ijk = ids_to_ijk(ids, blocks)
+        inside = (ijk < shape).all(axis=1)
+        centres = grid.index_to_centre(ijk)
+        if packed is not None:
+            q = ijk.astype(np.uint32)
+            packed[s:s + len(ids)] = q[:, 0] | (q[:, 1] << _AXIS_BITS) | (q[:, 2] << 2 * _AXIS_BITS)
+        for c, cam in enumerate(cameras):
+            p = project_pixels(cam, centres)
+            p[~inside] = cam.size[0] * cam.size[1]
+            pix[c][s:s + len(ids)] = p
+    t_proj = time.perf_counter() - t0
+    tables = []
+    for c, cam in enumerate(cameras):
+        w, h = cam.size
+        sentinel = w * h
+        p = pix[c]
+        seen = p != sentinel
+        seen_ids = np.flatnonzero(seen).astype(np.uint64)
+        key = (p[seen].astype(np.uint64) << np.uint64(32)) | seen_ids
+        key.sort()
+        voxels = (key & np.uint64(0xFFFFFFFF)).astype(np.uint32)
+        counts = np.bincount(p[seen], minlength=sentinel)
+        indptr = np.zeros(sentinel + 1, np.int32)
+        np.cumsum(counts, out=indptr[1:])
+        del key, counts
+        rects = _cell_rects((p % w).astype(np.int16), (p // w).astype(np.int16), seen)
+        tables.append(CameraTable(w, h, p, indptr, voxels, rects))
+    build_s = time.perf_counter() - t0
+    lut = CarveLUT(grid, blocks, n, tables, build_s, packed, {"project_s": t_proj})
+    log.info("carving tables: %d voxels (%d padded ids), %d cameras, %.1f MB, built in %.2f s",
+             grid.count, n, len(cameras), lut.mb, build_s)
+    return lut
