@@ -34,13 +34,15 @@ def read_stamp(img: np.ndarray) -> int:
 
 
 def scene_frames(n: int, size=(320, 240)) -> list[np.ndarray]:
-    """Rendered frames: the synthetic world's first camera if available, else a moving disc."""
+    """Rendered frames: the synthetic world's first camera (player in view) if it exists, else a moving disc."""
     try:
         from bodypad.synthetic import World
-
-        world = World(cameras=1, size=size, seconds=max(1.0, n / 25.0))
+    except ImportError:
+        World = None
+    if World is not None:
+        world = World(cameras=2, size=size, seconds=max(1.0, n / 25.0), scenario=())
         return [world.frame(i % world.n_frames)[0].copy() for i in range(n)]
-    except (ImportError, AttributeError, TypeError):
+    else:
         w, h = size
         out = []
         for i in range(n):

@@ -188,7 +188,8 @@ class SessionWriter:
     def close(self) -> SessionInfo:
         """Finish: close the videos, write timestamps, rig and ``session.json``, rename into place."""
         if self._done:
-            assert self.info is not None
+            if self.info is None:
+                raise BodypadError("the session was discarded (abort()); nothing to finish")
             return self.info
         self.trimmed = len(self._pending)  # trailing sets missing a camera: a replay stops where a camera ends
         self._pending.clear()
@@ -239,9 +240,11 @@ class SessionWriter:
         return self
 
     def __exit__(self, exc_type: object, *exc: object) -> None:
+        if self._done:
+            return
         if exc_type is None:
             self.close()
-        elif not self._done:
+        else:
             self.abort()
 
 

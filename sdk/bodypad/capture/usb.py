@@ -41,7 +41,7 @@ from typing import Any, Callable
 from bodypad.models.events import CameraConnectedEvent, CameraLostEvent
 
 __all__ = [
-    "UsbCamera", "Discovery", "discover", "stable_id", "find_camera", "UsbWatcher",
+    "UsbCamera", "Discovery", "discover", "stable_id", "find_camera", "capture_nodes", "UsbWatcher",
     "VIDEO_CLASS", "MISC_CLASS", "UDEV_RULE", "UDEV_RULE_PATH",
 ]
 
@@ -180,11 +180,15 @@ def _discover_pyusb(backend: Any) -> tuple[list[UsbCamera], list[str], dict[str,
     except ImportError:
         return [], ["pyusb is not installed: USB identities come from sysfs only; fix: pip install pyusb"], {}
     try:
-        devices = list(usb.core.find(find_all=True, backend=backend, custom_match=_is_video_device))
+        everything = list(usb.core.find(find_all=True, backend=backend))
     except usb.core.NoBackendError:
         return [], [f"no libusb found: USB identities come from sysfs only; {_FIX_LIBUSB}"], {}
     except (usb.core.USBError, OSError) as exc:
         return [], [f"cannot enumerate USB devices ({exc}); {_FIX_PERMISSION}"], {}
+    if not everything:
+        return [], ["libusb sees no USB devices at all: in a container or VM, pass the USB bus through "
+                    "(e.g. docker run --device /dev/bus/usb --device /dev/video0)"], {}
+    devices = [d for d in everything if _is_video_device(d)]
     cams, problems, unreadable = [], [], {}
     for dev in devices:
         try:
@@ -256,6 +260,21 @@ def _v4l2_device_caps(dev_node: Path) -> int | None:
         return None
     finally:
         os.close(fd)
+
+
+def capture_nodes(*, sysfs: str | Path = "/sys", dev_root: str | Path = "/dev") -> list[str]:
+    """Every V4L2 capture node (``/dev/videoN``, USB or not), metadata nodes skipped, in number order."""
+    v4l = Path(sysfs) / "class" / "video4linux"
+    try:
+        nodes = sorted((p for p in v4l.iterdir() if p.name.startswith("video")), key=lambda p: (len(p.name), p.name))
+    except OSError:  # no sysfs: every /dev/video node that is not known to be metadata-only
+        out = []
+        for p in sorted(Path(dev_root).glob("video[0-9]*"), key=lambda p: (len(p.name), p.name)):
+            caps = _v4l2_device_caps(p)
+            if caps is None or (caps & 0x1 and not caps & 0x00800000):
+                out.append(str(p))
+        return out
+    return [str(Path(dev_root) / n.name) for n in nodes if _is_capture_node(n, Path(dev_root))]
 
 
 def _discover_sysfs(sysfs: Path, dev_root: Path) -> list[UsbCamera]:

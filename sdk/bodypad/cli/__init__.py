@@ -25,6 +25,8 @@ COMMANDS: tuple[str, ...] = (
     "eval_cmd",
     "bench_cmd",
     "calibrate",
+    "cameras",
+    "record",
 )
 """Modules of this package that each register one subcommand (in help order)."""
 
