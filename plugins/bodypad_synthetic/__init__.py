@@ -1,0 +1,1 @@
+"""Bundled plugin: the synthetic world as a camera backend (``synthetic://``)."""
