@@ -1,4 +1,10 @@
-"""Configuration of the silhouette stage (METHOD §2)."""
+"""Configuration of the silhouette stage (METHOD §2).
+
+Every threshold of background subtraction, shadow removal, cleanup and region
+merging lives here, with its unit. Pixel sizes are given for a 640×480 view
+and scale with the image (``*_px`` lengths by ``width / 640``, ``*_px2``
+areas by its square), so the same config works on 1080×1920 video.
+"""
 
 from __future__ import annotations
 
@@ -6,8 +12,113 @@ from pydantic import Field
 
 from bodypad.models.base import StrictModel
 
-__all__ = ["SegmentConfig"]
+__all__ = ["SegmentConfig", "ShadowConfig", "RegionConfig", "ClipBackgroundConfig"]
+
+
+class ShadowConfig(StrictModel):
+    """The paper's shadow test: a shadow keeps the background's chromaticity at lower brightness.
+
+    A foreground candidate pixel I is a shadow of background B when its
+    brightness ratio ``a = (I·B) / (B·B)`` lies in ``[min_ratio, max_ratio]``
+    and its chromaticity distortion ``|I − a·B| / |B|`` is below
+    ``max_chroma``.
+    """
+
+    enabled: bool = Field(default=True, description="Remove shadow pixels from the foreground.")
+    min_ratio: float = Field(default=0.35, ge=0.0, le=1.0,
+                             description="Darkest shadow: brightness ratio I/B at least this (deeper = real object).")
+    max_ratio: float = Field(default=0.97, ge=0.0, le=1.2,
+                             description="Lightest shadow: brightness ratio I/B at most this.")
+    max_chroma: float = Field(default=0.07, ge=0.0, le=1.0,
+                              description="Largest chromaticity distortion |I − aB| / |B| a shadow may have.")
+    min_background: float = Field(default=20.0, ge=0.0, le=255.0,
+                                  description="Background darker than this (|B| / √3, grey levels) is never shadow-tested.")
+
+
+class RegionConfig(StrictModel):
+    """Cleanup (morphology) and the paper's region merging."""
+
+    open_px: int = Field(default=3, ge=0, le=15,
+                         description="Morphological opening kernel (ellipse diameter, px); 0 = none. Removes speckle.")
+    close_px: int = Field(default=5, ge=0, le=25,
+                          description="Morphological closing kernel (ellipse diameter, px); 0 = none. Bridges cracks.")
+    min_area_px2: float = Field(default=40.0, ge=0,
+                                description="Regions smaller than this are dropped before merging, px².")
+    seed_min_area_px2: float = Field(default=600.0, ge=0,
+                                     description="No player when the largest region is smaller than this, px².")
+    overlap_frac: float = Field(default=0.2, ge=0, le=1,
+                                description="A region merges when its x-range overlaps the player's by at least "
+                                            "this fraction of its own width.")
+    max_x_gap_px: float = Field(default=30.0, ge=0,
+                                description="A region merges when its x-range is within this distance of the player's, px.")
+    max_y_gap_px: float = Field(default=30.0, ge=0,
+                                description="…and its y-range within this distance of the player's (above or beside), px.")
+    max_gap_below_px: float = Field(default=8.0, ge=0,
+                                    description="A region below the player's box merges only within this distance, px "
+                                                "(nothing of an upright player lies below the feet: floor glare, reflections).")
+    max_merged_area_frac: float = Field(default=2.0, gt=0,
+                                        description="Stop merging when the summed area would exceed this multiple "
+                                                    "of the seed region's area.")
+    fill_holes_px2: float = Field(default=150.0, ge=0,
+                                  description="Enclosed background holes smaller than this are filled, px² "
+                                              "(bigger ones, e.g. between arm and torso, are real).")
+    dilate_px: float = Field(default=0.0, ge=0, le=25,
+                             description="Grow the final mask by this much, px (a margin for calibration error "
+                                         "when carving; 0 = the silhouette as found).")
+
+
+class ClipBackgroundConfig(StrictModel):
+    """Background estimated from the clip itself, for recordings without a clean plate."""
+
+    frames: int = Field(default=34, ge=5, le=1000,
+                        description="Frames sampled (evenly over the clip or the first frames seen) to estimate the background.")
+    scale: float = Field(default=0.65, gt=0.05, le=1.0,
+                         description="Estimate the background at this fraction of the working size (speed).")
+    mode_tolerance: float = Field(default=12.0, gt=0, le=100,
+                                  description="Two samples of a pixel agree when every channel differs by at most this, "
+                                              "grey levels; the background is the colour most samples agree with.")
+    support: float = Field(default=0.8, gt=0, le=1,
+                           description="A pixel whose densest mode holds fewer than this fraction of the samples "
+                                       "was visited by something moving.")
+    threshold: float = Field(default=20.0, gt=0, le=255,
+                             description="A pixel is foreground when its colour differs from the background by more "
+                                         "than this (largest channel difference, grey levels).")
 
 
 class SegmentConfig(StrictModel):
-    method: str = Field(default="mog2", description="Foreground extractor name (a registered plugin).")
+    """Silhouettes: background subtraction, shadow removal, cleanup and region merging."""
+
+    method: str = Field(default="mog2", description="Foreground extractor name (a registered plugin): "
+                                                    "'mog2' (clean plate: learns the empty scene) or "
+                                                    "'clip_mode' (no clean plate: background from the clip).")
+    max_work_pixels: int = Field(default=640 * 480, ge=64 * 48,
+                                 description="Larger images are processed downscaled to at most this many pixels "
+                                             "(masks are returned at the image's own size).")
+    model_scale: float = Field(default=1.0, gt=0.1, le=1.0,
+                               description="Run the background model at this fraction of the image size; the mask "
+                                           "is upsampled back (speed against boundary accuracy).")
+    history: int = Field(default=500, ge=10, description="MOG2 history, frames.")
+    var_threshold: float = Field(default=16.0, gt=0, description="MOG2 squared Mahalanobis distance threshold.")
+    learn_rate: float = Field(default=0.02, ge=0, le=1,
+                              description="Learning rate while the scene is empty (initial phase), per frame.")
+    adapt_rate: float = Field(default=0.0005, ge=0, le=1,
+                              description="Learning rate once a player is seen: slow, so a still player is not absorbed.")
+    learn_frames: int = Field(default=25, ge=0,
+                              description="Frames learnt at learn_rate before switching to adapt_rate.")
+    gain_compensation: bool = Field(default=True,
+                                    description="Divide each frame by the per-channel brightness gain measured on "
+                                                "the background (a global lighting change then costs nothing).")
+    gain_tolerance: float = Field(default=0.03, ge=0, le=1,
+                                  description="Gains within this of 1 are left alone.")
+    background_refresh: int = Field(default=10, ge=1,
+                                    description="Re-read the background estimate (for shadows and gain) every this many frames.")
+    relight_fraction: float = Field(default=0.5, gt=0, le=1,
+                                    description="A view whose foreground covers more than this fraction of the frame "
+                                                "is taken as a lighting change: its model relearns quickly.")
+    relight_frames: int = Field(default=8, ge=1, description="Frames of fast relearning after a lighting change.")
+    relight_rate: float = Field(default=0.25, gt=0, le=1, description="Learning rate while relearning after a lighting change.")
+    shadow: ShadowConfig = Field(default_factory=ShadowConfig)
+    regions: RegionConfig = Field(default_factory=RegionConfig)
+    clip: ClipBackgroundConfig = Field(default_factory=ClipBackgroundConfig)
+    threads: int = Field(default=0, ge=0, le=64,
+                         description="cv2 threads for this stage; 0 = leave OpenCV's setting alone.")

@@ -1,0 +1,158 @@
+"""Cleanup and region merging (METHOD §2): many foreground blobs → one player mask.
+
+The paper merges foreground regions by horizontal overlap, X-distance
+between regions and the summed area of the merged regions. Here: drop
+specks; the largest region seeds the player; any other region joins when its
+x-range overlaps the player's (or lies within ``max_x_gap_px`` of it) and its
+y-range is near (``max_y_gap_px``; only ``max_gap_below_px`` below the feet), while the summed area stays within ``max_merged_area_frac``
+of the seed; repeat until nothing joins. What is left (a second person far
+away, a reflection across the room) is dropped. Small enclosed holes are
+filled; large ones (between arm and torso) are kept.
+
+All functions take (H, W) uint8 masks (0 / 255) or bool and a ``scale`` that
+converts the config's 640×480 pixel sizes to this image's (lengths ×scale,
+areas ×scale²).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from bodypad.models.config.segment import RegionConfig
+
+__all__ = ["Region", "clean", "regions", "merge_regions", "fill_small_holes", "player_mask", "image_scale"]
+
+
+def image_scale(width: int, height: int) -> float:
+    """Size of this image relative to 640×480 (square root of the pixel-count ratio)."""
+    return float(np.sqrt(width * height / (640.0 * 480.0)))
+
+
+@dataclass(frozen=True)
+class Region:
+    """One connected foreground region: label, box (x0, y0, x1, y1) exclusive ends, area px²."""
+
+    label: int
+    x0: int
+    y0: int
+    x1: int
+    y1: int
+    area: int
+
+
+def _kernel(d: float) -> np.ndarray | None:
+    k = int(round(d))
+    if k <= 1:
+        return None
+    return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
+
+
+def clean(mask: np.ndarray, config: RegionConfig, scale: float = 1.0) -> np.ndarray:
+    """Opening (speckle) then closing (cracks). (H, W) uint8 0/255 → same."""
+    m = mask if mask.dtype == np.uint8 else mask.astype(np.uint8) * 255
+    k = _kernel(config.open_px * scale)
+    if k is not None:
+        m = cv2.morphologyEx(m, cv2.MORPH_OPEN, k)
+    k = _kernel(config.close_px * scale)
+    if k is not None:
+        m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, k)
+    return m
+
+
+def regions(mask: np.ndarray, *, min_area: float = 0.0) -> tuple[np.ndarray, list[Region]]:
+    """8-connected regions of a mask: (labels (H, W) int32, regions of at least ``min_area`` px², largest first)."""
+    m = mask if mask.dtype == np.uint8 else mask.astype(np.uint8)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+    out = [Region(i, int(s[0]), int(s[1]), int(s[0] + s[2]), int(s[1] + s[3]), int(s[4]))
+           for i, s in enumerate(stats) if i > 0 and s[4] >= min_area]
+    out.sort(key=lambda r: -r.area)
+    return labels, out
+
+
+def _gap(a0: int, a1: int, b0: int, b1: int) -> int:
+    """Distance between intervals [a0, a1) and [b0, b1); 0 when they overlap."""
+    return max(0, max(a0, b0) - min(a1, b1))
+
+
+def _overlap(a0: int, a1: int, b0: int, b1: int) -> int:
+    return max(0, min(a1, b1) - max(a0, b0))
+
+
+def merge_regions(found: list[Region], config: RegionConfig, scale: float = 1.0) -> list[Region]:
+    """The regions that make up the player, by the paper's merging criteria.
+
+    :param found: regions, largest first (from :func:`regions`).
+    :return: the merged regions (seed first); empty when the largest region
+        is smaller than ``seed_min_area_px2``.
+    """
+    if not found or found[0].area < config.seed_min_area_px2 * scale * scale:
+        return []
+    seed = found[0]
+    x0, y0, x1, y1 = seed.x0, seed.y0, seed.x1, seed.y1
+    total = seed.area
+    limit = config.max_merged_area_frac * seed.area
+    max_x = config.max_x_gap_px * scale
+    max_y = config.max_y_gap_px * scale
+    max_below = config.max_gap_below_px * scale
+    kept = [seed]
+    rest = list(found[1:])
+    changed = True
+    while changed and rest:
+        changed = False
+        for r in list(rest):
+            w = max(r.x1 - r.x0, 1)
+            overlaps = _overlap(x0, x1, r.x0, r.x1) >= config.overlap_frac * w
+            near_x = _gap(x0, x1, r.x0, r.x1) <= max_x
+            near_y = _gap(y0, y1, r.y0, r.y1) <= (max_below if r.y0 >= y1 else max_y)
+            if (overlaps or near_x) and near_y and total + r.area <= limit:
+                kept.append(r)
+                rest.remove(r)
+                total += r.area
+                x0, y0, x1, y1 = min(x0, r.x0), min(y0, r.y0), max(x1, r.x1), max(y1, r.y1)
+                changed = True
+    return kept
+
+
+def fill_small_holes(mask: np.ndarray, max_area: float) -> np.ndarray:
+    """Fill enclosed background holes smaller than ``max_area`` px². (H, W) uint8 0/255 → same."""
+    if max_area <= 0:
+        return mask
+    inv = cv2.bitwise_not(mask)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(inv, connectivity=4)
+    if n <= 1:
+        return mask
+    h, w = mask.shape
+    small = (stats[:, 4] < max_area)
+    x, y, bw, bh = stats[:, 0], stats[:, 1], stats[:, 2], stats[:, 3]
+    touches = (x == 0) | (y == 0) | (x + bw == w) | (y + bh == h)
+    fill = small & ~touches
+    fill[0] = False
+    if not fill.any():
+        return mask
+    out = mask.copy()
+    out[fill[labels]] = 255
+    return out
+
+
+def player_mask(mask: np.ndarray, config: RegionConfig, scale: float = 1.0, *, cleaned: bool = False) -> np.ndarray:
+    """Cleanup, region merging and hole filling: (H, W) uint8 candidates → (H, W) uint8 0/255 player mask."""
+    m = mask if cleaned else clean(mask, config, scale)
+    labels, found = regions(m, min_area=config.min_area_px2 * scale * scale)
+    kept = merge_regions(found, config, scale)
+    if not kept:
+        return np.zeros_like(m)
+    if len(kept) == len(found) and len(found) == int(labels.max()):
+        out = m
+    else:
+        lut = np.zeros(int(labels.max()) + 1, np.uint8)
+        for r in kept:
+            lut[r.label] = 255
+        out = lut[labels]
+    out = fill_small_holes(out, config.fill_holes_px2 * scale * scale)
+    k = _kernel(2 * config.dilate_px * scale + 1)
+    if k is not None:
+        out = cv2.dilate(out, k)
+    return out
