@@ -1,6 +1,14 @@
-"""Configuration of the body-model fitting stage (METHOD §4–5)."""
+"""Configuration of the body-model fitting stage (METHOD §4–5).
+
+Every threshold of the fitter, in metres, degrees, seconds or voxel counts.
+Where the paper is garbled, the ``*_mode`` options pick a reading; the
+defaults are the readings that measured best on the synthetic world
+(docs/fitting.md gives the numbers).
+"""
 
 from __future__ import annotations
+
+from typing import Literal
 
 from pydantic import Field
 
@@ -10,4 +18,42 @@ __all__ = ["FitConfig"]
 
 
 class FitConfig(StrictModel):
-    min_voxels: int = Field(default=200, ge=1, description="Fewer occupied voxels than this: no player.")
+    """Thresholds of the hierarchical fitter (head → torso → shoulders → arms; hips → legs)."""
+
+    min_voxels: int = Field(default=200, ge=1, description="Fewer occupied voxels than this: no player (state 'empty').")
+    # --- initialisation (METHOD §4, §5.2–5.3 init) ---
+    min_stature_m: float = Field(default=1.0, gt=0, description="Initialise only when the voxel bounding box is at least this tall, metres.")
+    max_stature_m: float = Field(default=2.3, gt=0, description="… and at most this tall, metres.")
+    init_head_spread_m: float = Field(default=0.16, gt=0, description="Upright-stance test: the top slab's voxels lie within this horizontal distance of their centroid, metres (arms below the head).")
+    proportions: Literal["anthropometric", "paper"] = Field(
+        default="anthropometric",
+        description="Initial lengths as fractions of the stature: the paper's (torso 3/8, arms 1/6, legs 1/4) or the anthropometric table's (Drillis & Contini).")
+    learn_frames: int = Field(default=30, ge=1, description="Frames over which learnt dimensions are measured (median) before being held constant.")
+    # --- global tracking (§5.1) ---
+    cube_iterations: int = Field(default=5, ge=1, description="Mean-shift iterations of the tracking cube per frame.")
+    # --- head (§5.2) ---
+    head_step_mode: Literal["centroid", "count_ratio", "paper"] = Field(
+        default="centroid", description="Reading of the garbled head step d_m (see METHOD §5.2).")
+    head_iterations: int = Field(default=3, ge=1, description="Head sphere steps per frame (the paper: 1).")
+    head_relocate_mode: Literal["keep_length", "paper"] = Field(
+        default="keep_length", description="Reading of the head relocation distance d_rl (METHOD §5.2).")
+    # --- torso (§5.3) ---
+    torso_iterations: int = Field(default=6, ge=1, description="Axis refinement iterations of the torso cylinder.")
+    torso_elliptic: bool = Field(default=True, description="Label torso voxels with the measured width × depth ellipse (beyond the paper's circle of the mean radius).")
+    torso_bottom_margin: float = Field(default=0.06, ge=0, le=0.2, description="Torso voxels extend this far below the pelvis (the hips), as a fraction of the stature.")
+    orientation_smoothing: float = Field(default=0.5, ge=0, lt=1, description="Weight of the previous frame in the torso's left-right direction.")
+    # --- shoulders (§5.4) ---
+    shoulder_kmeans_weight: float = Field(default=0.3, ge=0, le=1, description="Weight of the k-means shoulder estimate against the rigid one from the torso frame.")
+    shoulder_max_jump_m: float = Field(default=0.08, gt=0, description="A shoulder moving further than this in one frame takes the neck's displacement instead, metres.")
+    shoulder_min_separation_m: float = Field(default=0.2, gt=0, description="Shoulders closer than this are pushed apart, metres.")
+    outer_cylinder_margin_m: float = Field(default=0.12, gt=0, description="The outer cylinder's radius exceeds the torso's by this, metres.")
+    kmeans_min_voxels: int = Field(default=15, ge=1, description="Fewest voxels per arm cluster for the k-means step to count.")
+    # --- limbs (§5.4) ---
+    limb_mode: Literal["tracked", "paper"] = Field(
+        default="tracked", description="Where the first sphere of each limb segment goes: along last frame's direction ('tracked') or the paper's fixed placement.")
+    sphere_margin: float = Field(default=1.3, gt=0.5, le=3, description="Tracked spheres' radius, in half segment lengths.")
+    max_joint_speed_m_s: float = Field(default=6.0, gt=0, description="A joint moving faster than this is an impossible jump: the previous displacement is applied instead, m/s.")
+    max_elbow_flexion_deg: float = Field(default=165.0, gt=0, le=180, description="Joint limit of elbow and knee flexion, degrees.")
+    # --- track state ---
+    lost_after_frames: int = Field(default=3, ge=1, description="Frames of failed validation before the track is declared lost and re-initialised.")
+    min_torso_fill: float = Field(default=0.35, gt=0, le=1, description="Torso cylinder must be at least this full of voxels to count as tracked.")

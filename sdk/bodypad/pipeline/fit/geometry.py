@@ -1,0 +1,109 @@
+"""Small pure vector helpers for the fitter: spheres, cylinders, centroids, line fits, k-means.
+
+Every function takes voxel centres as an (M, 3) float array (metres, world,
+z up) and returns boolean masks or points; no Python loops over voxels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords", "line_fit_2d", "kmeans2",
+    "project_onto_plane", "perpendicular_in_plane", "angle_deg",
+]
+
+UP = np.array([0.0, 0.0, 1.0])
+
+
+def unit(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
+    """``v / |v|`` for a (3,) vector; ``fallback`` (default +z) when |v| is ~0."""
+    n = float(np.linalg.norm(v))
+    if n < 1e-9:
+        return (UP if fallback is None else fallback).astype(np.float64).copy()
+    return np.asarray(v, dtype=np.float64) / n
+
+
+def angle_deg(a: np.ndarray, b: np.ndarray) -> float:
+    """Angle between two (3,) vectors, degrees."""
+    c = float(np.dot(unit(a), unit(b)))
+    return float(np.degrees(np.arccos(np.clip(c, -1.0, 1.0))))
+
+
+def in_sphere(pts: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
+    """(M,) bool: points within ``radius`` metres of ``centre`` (3,)."""
+    d = pts - centre
+    return np.einsum("ij,ij->i", d, d) <= radius * radius
+
+
+def axis_coords(pts: np.ndarray, origin: np.ndarray, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Coordinates along a unit ``axis`` from ``origin``: (M,) along, (M,) squared distance from the axis."""
+    d = pts - origin
+    s = d @ axis
+    r2 = np.einsum("ij,ij->i", d, d) - s * s
+    return s, r2
+
+
+def in_cylinder(pts: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
+    """(M,) bool: points inside the finite cylinder with axis a→b (3,) and ``radius``."""
+    ab = b - a
+    length = float(np.linalg.norm(ab))
+    if length < 1e-9:
+        return in_sphere(pts, a, radius)
+    s, r2 = axis_coords(pts, a, ab / length)
+    return (s >= 0) & (s <= length) & (r2 <= radius * radius)
+
+
+def centroid(pts: np.ndarray, mask: np.ndarray | None = None) -> tuple[np.ndarray | None, int]:
+    """Mean of the (masked) points (3,) and how many there were; (None, 0) when none."""
+    sel = pts if mask is None else pts[mask]
+    n = len(sel)
+    if n == 0:
+        return None, 0
+    return sel.mean(axis=0), n
+
+
+def line_fit_2d(xy: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """Least-squares (total) line through (N, 2) points.
+
+    Returns its unit direction (2,), and the standard deviations along and
+    across it (metres). The direction's sign is arbitrary.
+    """
+    c = xy - xy.mean(axis=0)
+    cov = c.T @ c / max(len(xy), 1)
+    w, v = np.linalg.eigh(cov)
+    return v[:, 1], float(np.sqrt(max(w[1], 0.0))), float(np.sqrt(max(w[0], 0.0)))
+
+
+def kmeans2(pts: np.ndarray, seeds: np.ndarray, *, iterations: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """k-means with k = 2 from the given (2, 3) seeds.
+
+    Returns the (2, 3) centres and the (N,) int labels (0 or 1). A cluster
+    that empties keeps its seed.
+    """
+    centres = np.asarray(seeds, dtype=np.float64).copy()
+    lab = np.zeros(len(pts), dtype=np.int64)
+    for _ in range(iterations):
+        d0 = np.einsum("ij,ij->i", pts - centres[0], pts - centres[0])
+        d1 = np.einsum("ij,ij->i", pts - centres[1], pts - centres[1])
+        new = (d1 < d0).astype(np.int64)
+        for k in (0, 1):
+            m = new == k
+            if m.any():
+                centres[k] = pts[m].mean(axis=0)
+        if np.array_equal(new, lab):
+            lab = new
+            break
+        lab = new
+    return centres, lab
+
+
+def project_onto_plane(v: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """Component of (3,) or (N, 3) ``v`` perpendicular to the unit ``normal``."""
+    v = np.asarray(v, dtype=np.float64)
+    return v - np.multiply.outer(v @ normal, normal) if v.ndim > 1 else v - (v @ normal) * normal
+
+
+def perpendicular_in_plane(lateral: np.ndarray, axis: np.ndarray) -> np.ndarray:
+    """A unit vector along ``lateral`` made perpendicular to the unit ``axis``."""
+    return unit(project_onto_plane(lateral, axis), fallback=np.array([1.0, 0.0, 0.0]))

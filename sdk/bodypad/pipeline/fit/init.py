@@ -1,0 +1,102 @@
+"""Initialisation of the body model from an upright stance (METHOD §4, §5.2–5.3 init).
+
+The paper initialises from a T-pose: stature = height of the voxel bounding
+box, head = centroid of the top slab, neck and pelvis from slabs at fixed
+fractions of the stature. Beyond the paper, any upright stance with the
+head on top (arms down, at the sides, a T, walking) is accepted, so a
+player who never makes a T-pose is still picked up, and the same routine
+re-initialises the track after it was lost.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bodypad.models.config.fit import FitConfig
+from bodypad.pipeline.fit.geometry import centroid, unit
+from bodypad.pipeline.fit.model import BodyModel
+
+__all__ = ["InitGuess", "initial_guess", "facing_from_feet"]
+
+
+@dataclass
+class InitGuess:
+    """Where the body is at initialisation: stature (metres) and centres (3,) of head, torso, neck, pelvis."""
+
+    stature: float
+    floor_z: float
+    head: np.ndarray
+    torso_centre: np.ndarray
+    neck: np.ndarray
+    pelvis: np.ndarray
+
+
+def initial_guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None = None) -> InitGuess | None:
+    """An :class:`InitGuess` from the (M, 3) voxel centres, or None when the stance is not upright.
+
+    ``model``: an already learnt body (re-initialisation) — its stature is
+    kept when the bounding box agrees with it within 10 %.
+    """
+    z = pts[:, 2]
+    zmin, zmax = float(z.min()), float(z.max())
+    height = zmax - zmin
+    if not (config.min_stature_m <= height <= config.max_stature_m):
+        return None
+    L = height
+    if model is not None and abs(height - model.stature) < 0.1 * model.stature:
+        L = model.stature
+    r_head = L / 16
+    top = z >= zmax - 2 * r_head
+    head, n = centroid(pts, top)
+    if head is None or n < 5:
+        return None
+    spread = np.linalg.norm(pts[top, :2] - head[:2], axis=1)
+    if float(np.percentile(spread, 95)) > config.init_head_spread_m:
+        return None
+    # The torso centre: the middle slab near the head's vertical line.
+    near = np.linalg.norm(pts[:, :2] - head[:2], axis=1) <= 0.3
+    mid = near & (z >= zmin + 0.5 * L) & (z <= zmin + 0.72 * L)
+    cs, nm = centroid(pts, mid)
+    if cs is None or nm < 20:
+        return None
+    # Neck: a cube of side 2 R_head at the head's xy, height L − 2 R_head.
+    cube_c = np.array([head[0], head[1], zmin + L - 2 * r_head])
+    neck, nn = centroid(pts, np.all(np.abs(pts - cube_c) <= r_head, axis=1))
+    if neck is None:
+        return None
+    from bodypad.pipeline.fit.model import PROPORTIONS
+
+    prop = PROPORTIONS[config.proportions]
+    torso_len = prop["torso"] * L
+    calf_thigh = (prop["thigh"] + prop["calf"]) * L
+    slab = near & (z >= zmin + calf_thigh) & (z <= zmin + calf_thigh + 0.5 * torso_len)
+    pel_c, _ = centroid(pts, slab)
+    vs = unit(neck - cs)
+    pelvis = neck - vs * torso_len
+    if pel_c is not None:
+        pelvis = 0.5 * (pelvis + np.array([pel_c[0], pel_c[1], pelvis[2]]))
+    return InitGuess(stature=L, floor_z=zmin, head=head, torso_centre=cs, neck=neck, pelvis=pelvis)
+
+
+def facing_from_feet(pts: np.ndarray, floor_z: float, lateral: np.ndarray, pelvis: np.ndarray,
+                     *, foot_slab_m: float = 0.05, shin_slab: tuple[float, float] = (0.1, 0.3),
+                     min_offset_m: float = 0.01) -> float:
+    """Which way the player faces, from the feet: +1 if forward is lateral × up, −1 if the opposite, 0 unknown.
+
+    The feet reach forward of the ankles: the centroid of the voxels at the
+    floor lies ahead of the shins' centroid. ``lateral`` (3,) the
+    left-right direction found by the torso's line fit.
+    """
+    z = pts[:, 2] - floor_z
+    near = np.linalg.norm(pts[:, :2] - pelvis[:2], axis=1) <= 0.6
+    foot, nf = centroid(pts, near & (z <= foot_slab_m))
+    shin, ns = centroid(pts, near & (z >= shin_slab[0]) & (z <= shin_slab[1]))
+    if foot is None or shin is None or nf < 5 or ns < 5:
+        return 0.0
+    fwd = np.cross(lateral, [0.0, 0.0, 1.0])
+    off = float(np.dot(foot - shin, fwd))
+    if abs(off) < min_offset_m:
+        return 0.0
+    return 1.0 if off > 0 else -1.0

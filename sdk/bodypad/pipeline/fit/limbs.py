@@ -1,0 +1,204 @@
+"""Shoulders, hips and the limb chains: elbows and hands, knees and feet (METHOD §5.4).
+
+Pure functions on ``pts`` (M, 3) float64 voxel centres (metres, world, z up)
+and boolean masks of the voxels each step may use.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bodypad.pipeline.fit.geometry import centroid, in_sphere, kmeans2, project_onto_plane, unit
+
+__all__ = ["segment_dist2", "assign_to_limbs", "init_shoulder", "kmeans_roots", "validate_roots",
+           "LimbFit", "fit_limb"]
+
+
+def segment_dist2(pts: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(M,) squared distance of each point to the segment a→b (3,)."""
+    ab = b - a
+    l2 = float(ab @ ab)
+    d = pts - a
+    if l2 < 1e-12:
+        return np.einsum("ij,ij->i", d, d)
+    t = np.clip((d @ ab) / l2, 0.0, 1.0)
+    return np.einsum("ij,ij->i", d, d) - 2 * t * (d @ ab) + t * t * l2
+
+
+def assign_to_limbs(pts: np.ndarray, chains: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest limb of each point, by distance to each chain's two segments.
+
+    ``chains``: list of (3, 3) arrays (root, middle, end). Returns (M,) int
+    index into ``chains`` and (M,) the squared distance to it.
+    """
+    d = np.empty((len(chains), len(pts)))
+    for k, c in enumerate(chains):
+        d[k] = np.minimum(segment_dist2(pts, c[0], c[1]), segment_dist2(pts, c[1], c[2]))
+    idx = np.argmin(d, axis=0)
+    return idx, d[idx, np.arange(len(pts))]
+
+
+def init_shoulder(pts: np.ndarray, torso: np.ndarray, free: np.ndarray, estimate: np.ndarray,
+                  radius: float) -> np.ndarray:
+    """Shoulder initialisation (METHOD §5.4): midpoint of the torso-marked and unmarked centroids in a sphere."""
+    s = in_sphere(pts, estimate, radius)
+    ct, nt = centroid(pts, s & torso)
+    cu, nu = centroid(pts, s & free)
+    if ct is None or cu is None:
+        return estimate
+    return 0.5 * (ct + cu)
+
+
+def kmeans_roots(pts: np.ndarray, arm_voxels: np.ndarray, neck: np.ndarray, axis_down: np.ndarray,
+                 prev: np.ndarray, *, distance: float, drop: float, min_voxels: int) -> np.ndarray | None:
+    """Shoulder tracking by k-means (k = 2) in the outer cylinder (METHOD §5.4).
+
+    ``arm_voxels`` (M,) bool: the unmarked voxels inside the outer cylinder.
+    The two neck→cluster vectors are projected onto the neck plane and the
+    shoulders placed ``distance`` out along them (``drop`` down the spine).
+    Identity is by distance to ``prev`` (2, 3) (left, right). Returns (2, 3)
+    or None when a cluster has fewer than ``min_voxels``.
+    """
+    sel = pts[arm_voxels]
+    if len(sel) < 2 * min_voxels:
+        return None
+    centres, lab = kmeans2(sel, prev)
+    counts = np.bincount(lab, minlength=2)
+    if counts.min() < min_voxels:
+        return None
+    out = np.empty((2, 3))
+    for k in range(2):
+        v = project_onto_plane(centres[k] - neck, axis_down)
+        out[k] = neck + unit(v) * distance + axis_down * drop
+    d_same = np.linalg.norm(out - prev, axis=1).sum()
+    d_swap = np.linalg.norm(out[::-1] - prev, axis=1).sum()
+    return out if d_same <= d_swap else out[::-1].copy()
+
+
+def validate_roots(new: np.ndarray, prev: np.ndarray, neck_disp: np.ndarray, *, max_jump: float,
+                   min_separation: float) -> tuple[np.ndarray, np.ndarray]:
+    """Jump threshold and minimum separation of a root pair (METHOD §5.4).
+
+    ``new``, ``prev`` (2, 3). A root that moved more than ``max_jump`` takes
+    its previous position moved by the neck's displacement; two roots closer
+    than ``min_separation`` are pushed apart about their midpoint. Returns
+    the roots and (2,) bool which were overridden.
+    """
+    out = new.copy()
+    over = np.linalg.norm(new - prev, axis=1) > max_jump
+    out[over] = prev[over] + neck_disp
+    d = out[0] - out[1]
+    sep = float(np.linalg.norm(d))
+    if sep < min_separation:
+        mid = 0.5 * (out[0] + out[1])
+        half = 0.5 * min_separation * unit(d)
+        out[0], out[1] = mid + half, mid - half
+    return out, over
+
+
+@dataclass
+class LimbFit:
+    """Result of one limb chain: middle joint and end (3,), voxel support counts, and the segment masks."""
+
+    mid: np.ndarray
+    end: np.ndarray
+    n_mid: int
+    n_end: int
+    upper_mask: np.ndarray
+    lower_mask: np.ndarray
+
+
+def _grow_centroid(pts: np.ndarray, mask: np.ndarray, centre: np.ndarray, radius: float,
+                   max_radius: float) -> tuple[np.ndarray, int]:
+    """Centroid of ``mask`` voxels in a sphere at ``centre``, growing the radius until some are found."""
+    r = radius
+    while r <= max_radius:
+        c, n = centroid(pts, mask & in_sphere(pts, centre, r))
+        if c is not None:
+            return c, n
+        r *= 1.5
+    return centre, 0
+
+
+def _segment(pts: np.ndarray, pool: np.ndarray, root: np.ndarray, capture_c: np.ndarray, capture_r: float,
+             length: float, fallback: np.ndarray, *, refine_r: float, refine_iterations: int) -> tuple[np.ndarray, int]:
+    """Direction of one segment from ``root``: a capture sphere's centroid, then spheres at mid-segment.
+
+    Returns the unit direction (3,) and the voxel count of the last sphere.
+    """
+    c, n = centroid(pts, pool & in_sphere(pts, capture_c, capture_r))
+    if c is None:
+        return fallback, 0
+    d = unit(c - root, fallback=fallback)
+    for _ in range(refine_iterations):
+        c2, n2 = centroid(pts, pool & in_sphere(pts, root + d * (0.5 * length), refine_r))
+        if c2 is None:
+            break
+        d, n = unit(c2 - root, fallback=d), n2
+    return d, n
+
+
+def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
+             L1: float, L2: float, R1: float, R2: float, offset: float,
+             prev_dirs: tuple[np.ndarray, np.ndarray] | None, mode: str = "tracked",
+             sphere_margin: float = 1.3, refine_fraction: float = 0.35, refine_iterations: int = 2,
+             end_recentre: bool = False) -> LimbFit:
+    """The sphere steps of METHOD §5.4 for one limb (arm or leg).
+
+    ``pts`` (N, 3): the voxels this limb may use (the returned masks index
+    them). ``root`` (3,) the shoulder or hip. ``out_dir`` (3,) the paper's
+    initial direction (V_sr: neck → shoulder for arms; down the spine for
+    legs) and ``offset`` the paper's distance (R_torso − R_arm) along it.
+    ``prev_dirs``: last frame's unit directions of the two segments, or None.
+
+    Upper segment (elbow / knee): a capture sphere — radius L1 at
+    root + out_dir·offset (the paper; also whenever there is no previous
+    frame) or radius ``sphere_margin``·L1/2 at root + prev_dir·L1/2
+    ("tracked") — gives C_ed; spheres of ``refine_fraction``·L1 at the
+    segment's middle refine the direction (the paper's second sphere);
+    C_e = root + V̂·L1 (bone length held). With ``end_recentre`` a sphere of
+    R1 at C_e re-centres it (grown until it finds voxels), as the paper's
+    last step. The lower segment (hand / foot) alike with L2, R2, its
+    capture sphere continuing the upper direction (paper) or the previous
+    lower direction (tracked), using only voxels off the upper segment.
+    """
+    r_out = unit(out_dir)
+    own = np.ones(len(pts), bool)
+    first = mode == "paper" or prev_dirs is None
+    if first:
+        c1, rad1 = root + r_out * offset, L1
+        fb1 = r_out
+    else:
+        c1, rad1 = root + prev_dirs[0] * (0.5 * L1), sphere_margin * 0.5 * L1
+        fb1 = prev_dirs[0]
+    d_up, n1 = _segment(pts, own, root, c1, rad1, L1, fb1, refine_r=refine_fraction * L1,
+                        refine_iterations=refine_iterations)
+    mid = root + d_up * L1
+    n_mid = n1
+    if end_recentre:
+        mid_c, n_mid = _grow_centroid(pts, own, mid, R1, 3 * R1)
+        d_up = unit(mid_c - root, fallback=d_up)
+        mid = root + d_up * L1
+    upper = _seg_mask(pts, root, mid, 1.8 * R1)
+    pool = ~upper
+    if first:
+        c2, rad2 = mid + d_up * (L1 - R2 if mode == "paper" else 0.5 * L2), 0.5 * L2 * (1.0 if mode == "paper" else sphere_margin)
+        fb2 = d_up
+    else:
+        c2, rad2 = mid + prev_dirs[1] * (0.5 * L2), sphere_margin * 0.5 * L2
+        fb2 = prev_dirs[1]
+    d_lo, n_end = _segment(pts, pool, mid, c2, rad2, L2, fb2, refine_r=refine_fraction * L2,
+                           refine_iterations=refine_iterations)
+    end = mid + d_lo * L2
+    if end_recentre:
+        end_c, n_end = _grow_centroid(pts, pool, end, R2, 3 * R2)
+        d_lo = unit(end_c - mid, fallback=d_lo)
+        end = mid + d_lo * L2
+    lower = pool & _seg_mask(pts, mid, end, 1.8 * R2)
+    return LimbFit(mid, end, n_mid, n_end, upper, lower)
+
+
+def _seg_mask(pts: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
+    return segment_dist2(pts, a, b) <= radius * radius

@@ -1,0 +1,209 @@
+"""Global tracking cube, head, neck, pelvis and the torso cylinder (METHOD §5.1–5.3).
+
+Pure functions on ``pts`` (M, 3) float64 voxel centres (metres, world, z up)
+and ``free`` (M,) bool masks of voxels not yet labelled this frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from bodypad.pipeline.fit.geometry import axis_coords, centroid, in_sphere, line_fit_2d, unit
+
+__all__ = [
+    "mean_shift_cube", "track_head", "validate_head", "refine_neck", "refine_torso_axis",
+    "torso_mask", "TorsoShape", "measure_torso",
+]
+
+
+def mean_shift_cube(pts: np.ndarray, centre: np.ndarray, half: float, *, iterations: int = 5,
+                    tol: float = 1e-3) -> tuple[np.ndarray, int]:
+    """Move a cube (half side ``half``) to the centre of mass of the voxels inside it (METHOD §5.1).
+
+    Returns the new centre (3,) and how many voxels the cube held at the end.
+    """
+    c = np.asarray(centre, dtype=np.float64).copy()
+    n = 0
+    for _ in range(iterations):
+        m = np.all(np.abs(pts - c) <= half, axis=1)
+        new, n = centroid(pts, m)
+        if new is None:
+            break
+        shift = float(np.linalg.norm(new - c))
+        c = new
+        if shift < tol:
+            break
+    return c, n
+
+
+def track_head(pts: np.ndarray, free: np.ndarray, prev: np.ndarray, radius: float, prev_count: int, *,
+               mode: str = "centroid", iterations: int = 3) -> tuple[np.ndarray, int]:
+    """Step the head sphere from the previous centre (METHOD §5.2).
+
+    ``mode``: "centroid" steps to the centroid of the unlabelled voxels in
+    the sphere (|V_d|); "count_ratio" scales that step by m_ul / m_hp
+    (capped at 1); "paper" is the literal d_m = R_head · m_ul / m_hp
+    (capped at |V_d|). Returns the head centre (3,) and the voxel count.
+    """
+    c = np.asarray(prev, dtype=np.float64).copy()
+    n = 0
+    for _ in range(iterations):
+        m = free & in_sphere(pts, c, radius)
+        cul, n = centroid(pts, m)
+        if cul is None:
+            break
+        vd = cul - c
+        dist = float(np.linalg.norm(vd))
+        if mode == "centroid":
+            step = dist
+        elif mode == "count_ratio":
+            step = dist * min(1.0, n / max(prev_count, 1))
+        else:
+            step = min(dist, radius * n / max(prev_count, 1))
+        c = c + unit(vd) * step
+        if step < 1e-3:
+            break
+    return c, n
+
+
+def validate_head(head: np.ndarray, prev_head: np.ndarray, cs: np.ndarray, prev_cs: np.ndarray, *,
+                  mode: str = "keep_length") -> tuple[np.ndarray, bool]:
+    """Spine-direction validation and relocation of the head (METHOD §5.2).
+
+    V_s = C_h − C_s, V_sp the previous spine. If the head's displacement
+    (relative to the torso centre's) runs against V_s, the head sank into
+    the torso: relocate it along V̂_s. ``mode`` "keep_length" uses
+    d_rl = V_sp·V̂_s; "paper" uses the literal d_rl = d_s − d_c with
+    d_c = (V_s − V_sp)·V̂_s. Returns (head, relocated).
+    """
+    vs = head - cs
+    vsp = prev_head - prev_cs
+    disp = (head - prev_head) - (cs - prev_cs)
+    vhat = unit(vs)
+    if float(np.dot(vs, disp)) >= 0 or float(np.linalg.norm(disp)) < 1e-3:
+        return head, False
+    ds = float(np.dot(vsp, vhat))
+    if mode == "paper":
+        dc = float(np.dot(vs - vsp, vhat))
+        drl = ds - dc
+    else:
+        drl = ds
+    if drl <= float(np.dot(vs, vhat)):
+        return head, False
+    return cs + vhat * drl, True
+
+
+def refine_neck(pts: np.ndarray, free: np.ndarray, estimate: np.ndarray, radius: float) -> tuple[np.ndarray, int]:
+    """C_n refined as the centre of mass of the non-head voxels in a sphere of ``radius`` (METHOD §5.3)."""
+    c, n = centroid(pts, free & in_sphere(pts, estimate, radius))
+    return (estimate if c is None else c), n
+
+
+def refine_torso_axis(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down: np.ndarray,
+                      length: float, radius: float, *, iterations: int = 6,
+                      tol_rad: float = 0.005) -> tuple[np.ndarray, int]:
+    """Turn the torso cylinder about its neck cap onto the centre of mass C_t (METHOD §5.3).
+
+    ``axis_down`` (3,) unit vector neck → pelvis. Repeats until the axis
+    turns less than ``tol_rad``. Returns the refined unit axis and the
+    voxel count in the final cylinder.
+    """
+    a = unit(axis_down)
+    n = 0
+    for _ in range(iterations):
+        s, r2 = axis_coords(pts, neck, a)
+        m = free & (s >= 0) & (s <= length) & (r2 <= radius * radius)
+        ct, n = centroid(pts, m)
+        if ct is None:
+            break
+        new = unit(ct - neck, fallback=a)
+        turn = float(np.arccos(np.clip(np.dot(new, a), -1, 1)))
+        a = new
+        if turn < tol_rad:
+            break
+    return a, n
+
+
+def torso_mask(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray, length: float,
+               lateral: np.ndarray, half_width: float, half_depth: float, *,
+               top_margin: float = 0.0, bottom_margin: float = 0.0) -> np.ndarray:
+    """(M,) bool: inside the torso's elliptic cylinder (left-right half axis ``half_width``)."""
+    d = pts - neck
+    s = d @ axis_down
+    u = d @ lateral
+    fwd = np.cross(lateral, -axis_down)
+    v = d @ fwd
+    inside = (u / half_width) ** 2 + (v / half_depth) ** 2 <= 1.0
+    return inside & (s >= -top_margin) & (s <= length + bottom_margin)
+
+
+@dataclass
+class TorsoShape:
+    """One frame's torso measurement: lateral unit vector (3,), half width, half depth (metres)."""
+
+    lateral: np.ndarray
+    half_width: float | None
+    half_depth: float | None
+    elongation: float
+
+
+def _projected(pts: np.ndarray, origin: np.ndarray, axis_down: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Orthonormal basis (e1, e2) of the plane ⟂ axis and (N, 2) coordinates of ``pts`` in it."""
+    e1 = unit(np.cross(axis_down, [1.0, 0.0, 0.0]) if abs(axis_down[0]) < 0.9 else np.cross(axis_down, [0.0, 1.0, 0.0]))
+    e2 = np.cross(axis_down, e1)
+    d = pts - origin
+    return np.stack([e1, e2]), np.stack([d @ e1, d @ e2], axis=1)
+
+
+def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down: np.ndarray, length: float,
+                  *, gate_radius: float, bin_m: float, prev_lateral: np.ndarray | None = None,
+                  upper: tuple[float, float] = (0.1, 0.5), lower: tuple[float, float] = (0.5, 0.95)) -> TorsoShape:
+    """Torso orientation and size from projected slices (METHOD §5.3).
+
+    The non-head voxels of the slab between the neck and mid-torso (``upper``
+    fractions of the torso length) are projected onto the plane ⟂ the spine;
+    a least-squares line through them gives the left-right direction. The
+    voxels between mid-torso and pelvis (``lower``) are projected and turned
+    into that orientation; the central contiguous run of occupied ``bin_m``
+    bins along each axis (so that arms beside the torso, separated by a gap,
+    are not counted) gives the width and the depth.
+    ``prev_lateral`` fixes the line's sign (continuity).
+    """
+    s, r2 = axis_coords(pts, neck, axis_down)
+    gate = free & (r2 <= gate_radius * gate_radius)
+    up = gate & (s >= upper[0] * length) & (s <= upper[1] * length)
+    basis, xy = _projected(pts[up], neck, axis_down)
+    if len(xy) < 10:
+        lat = prev_lateral if prev_lateral is not None else np.array([1.0, 0.0, 0.0])
+        return TorsoShape(lat, None, None, 1.0)
+    d2, sd_along, sd_across = line_fit_2d(xy)
+    lat = unit(d2[0] * basis[0] + d2[1] * basis[1])
+    if prev_lateral is not None and float(np.dot(lat, prev_lateral)) < 0:
+        lat = -lat
+    lo = gate & (s >= lower[0] * length) & (s <= lower[1] * length)
+    d = pts[lo] - neck
+    if len(d) < 10:
+        return TorsoShape(lat, None, None, sd_along / max(sd_across, 1e-6))
+    fwd = np.cross(lat, -axis_down)
+    u = d @ lat
+    v = d @ fwd
+    width = _central_run(u - np.median(u), bin_m)
+    depth = _central_run(v - np.median(v), bin_m)
+    return TorsoShape(lat, 0.5 * width, 0.5 * depth, sd_along / max(sd_across, 1e-6))
+
+
+def _central_run(x: np.ndarray, bin_m: float) -> float:
+    """Length (metres) of the contiguous run of occupied bins of ``x`` (N,) that holds 0."""
+    k = np.round(x / bin_m).astype(np.int64)
+    occ = set(np.unique(k).tolist())
+    if 0 not in occ:
+        return float(np.percentile(x, 98) - np.percentile(x, 2))
+    hi = 0
+    while hi + 1 in occ:
+        hi += 1
+    lo = 0
+    while lo - 1 in occ:
+        lo -= 1
+    return float((hi - lo + 1) * bin_m)

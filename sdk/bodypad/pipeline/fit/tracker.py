@@ -1,0 +1,301 @@
+"""The tracker: one hull per frame → 15 points, confidences, state and voxel labels.
+
+It runs the paper's hierarchy (METHOD §5) every frame — global cube →
+head → neck and pelvis → torso cylinder and radius → shoulders → elbows →
+hands; hips → knees → feet — each step with its estimation, refinement and
+validation, then the body-part constraints the paper names as future work
+(bone lengths held once learnt, joint limits, no impossible jumps).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bodypad.models.config.fit import FitConfig
+from bodypad.models.grid import VoxelGridSpec
+from bodypad.models.skeleton import JOINT_NAMES
+from bodypad.pipeline.fit import limbs as lb
+from bodypad.pipeline.fit import torso as ts
+from bodypad.pipeline.fit.geometry import axis_coords, in_sphere, unit
+from bodypad.pipeline.fit.init import facing_from_feet, initial_guess
+from bodypad.pipeline.fit.model import LIMBS, PART_INDEX, BodyModel, J
+from bodypad.pipeline.types import FitResult, Hull
+
+__all__ = ["Tracker"]
+
+log = logging.getLogger(__name__)
+
+NJ = len(JOINT_NAMES)
+
+
+@dataclass
+class _State:
+    """What the tracker carries from frame to frame (all metres, world)."""
+
+    joints: np.ndarray
+    cs: np.ndarray
+    lateral: np.ndarray  # unit, towards the player's left
+    head_count: int
+    t: float
+    fresh: bool = True  # the first frame after (re-)initialisation
+    dirs: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    disp: np.ndarray = field(default_factory=lambda: np.zeros((NJ, 3)))
+
+
+class Tracker:
+    """Fits the body model to one voxel hull per frame and tracks it.
+
+    Parameters
+    ----------
+    config:
+        The fitting thresholds.
+    grid:
+        The voxel grid the hulls come from (its voxel size sets bin widths).
+
+    Examples
+    --------
+    >>> tr = Tracker(FitConfig(), grid)            # doctest: +SKIP
+    >>> res = tr.update(hull, t=0.04)               # doctest: +SKIP
+    >>> res.state, res.joints.shape                 # doctest: +SKIP
+    ('tracked', (15, 3))
+    """
+
+    def __init__(self, config: FitConfig, grid: VoxelGridSpec) -> None:
+        self.config = config
+        self.grid = grid
+        self.model: BodyModel | None = None
+        self._state: _State | None = None
+        self._bad = 0
+
+    def reset(self) -> None:
+        """Forget the player: the next hull initialises a new body model."""
+        self.model = None
+        self._state = None
+        self._bad = 0
+
+    # ------------------------------------------------------------------ API
+    def update(self, hull: Hull, t: float) -> FitResult:
+        """Fit one frame.
+
+        ``hull``: the frame's occupied voxels; ``t``: its time, seconds.
+        Returns a :class:`FitResult` whose ``joints`` (15, 3) are NaN unless
+        ``state == "tracked"``.
+        """
+        m = len(hull)
+        nan = np.full((NJ, 3), np.nan)
+        if m < self.config.min_voxels:
+            self._state = None
+            self._bad = 0
+            return FitResult(False, nan, np.zeros(NJ), np.full(m, -1, np.int8), "empty")
+        pts = np.asarray(hull.centres, dtype=np.float64)
+        if self._state is None:
+            st = self._initialise(pts, t)
+            if st is None:
+                return FitResult(False, nan, np.zeros(NJ), np.full(m, -1, np.int8), "lost")
+            self._state = st
+        joints, conf, labels, ok = self._fit(pts, t)
+        if not ok:
+            self._bad += 1
+            if self._bad >= self.config.lost_after_frames:
+                self._state = None
+                self._bad = 0
+            return FitResult(False, nan, conf, labels, "lost")
+        self._bad = 0
+        return FitResult(True, joints, conf, labels, "tracked")
+
+    # ------------------------------------------------------------ init
+    def _initialise(self, pts: np.ndarray, t: float) -> _State | None:
+        cfg = self.config
+        g = initial_guess(pts, cfg, self.model)
+        if g is None:
+            return None
+        if self.model is None or abs(self.model.stature - g.stature) > 0.1 * self.model.stature:
+            self.model = BodyModel.from_stature(g.stature, learn_frames=cfg.learn_frames,
+                                                proportions=cfg.proportions)
+        md = self.model
+        axis_down = unit(g.pelvis - g.neck, fallback=np.array([0.0, 0.0, -1.0]))
+        free = np.ones(len(pts), bool) & ~in_sphere(pts, g.head, md.head_r)
+        shape = ts.measure_torso(pts, free, g.neck, axis_down, md.torso_length.value,
+                                 gate_radius=0.3, bin_m=self.grid.voxel_m)
+        lat = shape.lateral
+        sign = facing_from_feet(pts, g.floor_z, lat, g.pelvis)
+        if sign < 0:
+            lat = -lat
+        joints = np.zeros((NJ, 3))
+        joints[J["head"]] = g.head
+        joints[J["neck"]] = g.neck
+        joints[J["pelvis"]] = g.pelvis
+        self._place_roots(joints, lat, axis_down)
+        for name, (r, mname, e) in LIMBS.items():
+            L1, L2, _, _ = md.limb(name)
+            d = axis_down
+            if name.endswith("arm"):
+                side = lat if name.startswith("left") else -lat
+                d = unit(side + axis_down * 1.5)
+            joints[J[mname]] = joints[J[r]] + d * L1
+            joints[J[e]] = joints[J[mname]] + d * L2
+        st = _State(joints=joints, cs=g.torso_centre, lateral=lat,
+                    head_count=int(in_sphere(pts, g.head, md.head_r).sum()), t=t, fresh=True)
+        log.debug("initialised: stature %.3f m, facing sign %+.0f", g.stature, sign)
+        return st
+
+    def _place_roots(self, joints: np.ndarray, lat: np.ndarray, axis_down: np.ndarray) -> None:
+        md = self.model
+        n, p = joints[J["neck"]], joints[J["pelvis"]]
+        sl, sd, hl = md.shoulder_lateral.value, md.shoulder_drop.value, md.hip_lateral.value
+        joints[J["left_shoulder"]] = n + lat * sl + axis_down * sd
+        joints[J["right_shoulder"]] = n - lat * sl + axis_down * sd
+        joints[J["left_hip"]] = p + lat * hl
+        joints[J["right_hip"]] = p - lat * hl
+
+    # ------------------------------------------------------------- fit
+    def _fit(self, pts: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        cfg, md, st = self.config, self.model, self._state
+        assert md is not None and st is not None
+        m = len(pts)
+        labels = np.full(m, -1, np.int8)
+        conf = np.zeros(NJ)
+        free = np.ones(m, bool)
+        prev = st.joints
+        J_ = J
+
+        # 5.1 global tracking cube
+        cs, ncube = ts.mean_shift_cube(pts, st.cs, md.torso_r, iterations=cfg.cube_iterations)
+        # 5.2 head
+        head, nh = ts.track_head(pts, free, prev[J_["head"]], md.head_r, st.head_count,
+                                 mode=cfg.head_step_mode, iterations=cfg.head_iterations)
+        head, relocated = ts.validate_head(head, prev[J_["head"]], cs, st.cs, mode=cfg.head_relocate_mode)
+        hmask = in_sphere(pts, head, md.head_r)
+        nh = int(hmask.sum())
+        labels[hmask] = PART_INDEX["head"]
+        free &= ~hmask
+        # 5.3 neck and pelvis
+        vs = unit(head - cs)
+        neck, nn = ts.refine_neck(pts, free, head - vs * md.head_offset.value, md.head_r)
+        axis0 = unit(prev[J_["pelvis"]] - prev[J_["neck"]]) if not st.fresh else -vs
+        axis_down, nt = ts.refine_torso_axis(pts, free, neck, axis0, md.torso_length.value, md.torso_r,
+                                             iterations=cfg.torso_iterations)
+        pelvis = neck + axis_down * md.torso_length.value
+        shape = ts.measure_torso(pts, free, neck, axis_down, md.torso_length.value, gate_radius=0.3,
+                                 bin_m=self.grid.voxel_m, prev_lateral=st.lateral)
+        lat = shape.lateral
+        w = cfg.orientation_smoothing
+        lat = unit((1 - w) * lat + w * st.lateral)
+        lat = unit(lat - (lat @ axis_down) * axis_down)
+        md.half_width.add(shape.half_width)
+        md.half_depth.add(shape.half_depth)
+        hw = md.half_width.value if cfg.torso_elliptic else md.torso_r
+        hd = md.half_depth.value if cfg.torso_elliptic else md.torso_r
+        tmask = free & ts.torso_mask(pts, neck, axis_down, md.torso_length.value, lat, hw, hd,
+                                     bottom_margin=cfg.torso_bottom_margin * md.stature)
+        nmask = free & in_sphere(pts, neck, md.head_r)
+        tmask |= nmask
+        labels[tmask] = PART_INDEX["torso"]
+        free &= ~tmask
+        expected = np.pi * hw * hd * md.torso_length.value / self.grid.voxel_m ** 3
+        fill = float(tmask.sum()) / max(expected, 1.0)
+
+        joints = np.empty((NJ, 3))
+        joints[J_["head"]], joints[J_["neck"]], joints[J_["pelvis"]] = head, neck, pelvis
+        conf[J_["head"]] = min(1.0, nh / max(st.head_count, 1)) * (0.6 if relocated else 1.0)
+        conf[J_["neck"]] = conf[J_["pelvis"]] = min(1.0, fill / 0.7)
+
+        # 5.4 shoulders: rigid in the torso frame, refined by k-means in the outer cylinder
+        self._place_roots(joints, lat, axis_down)
+        sh_idx = [J_["left_shoulder"], J_["right_shoulder"]]
+        rigid = joints[sh_idx].copy()
+        s_ax, r2 = axis_coords(pts, neck, axis_down)
+        r_out = hw + cfg.outer_cylinder_margin_m
+        outer = free & (s_ax >= 0) & (s_ax <= 0.6 * md.torso_length.value) & (r2 <= r_out * r_out)
+        km = lb.kmeans_roots(pts, outer, neck, axis_down, prev[sh_idx] if not st.fresh else rigid,
+                             distance=md.shoulder_lateral.value, drop=md.shoulder_drop.value,
+                             min_voxels=cfg.kmeans_min_voxels)
+        sh = rigid if km is None else (1 - cfg.shoulder_kmeans_weight) * rigid + cfg.shoulder_kmeans_weight * km
+        if not st.fresh:
+            sh, _ = lb.validate_roots(sh, prev[sh_idx], neck - prev[J_["neck"]],
+                                      max_jump=cfg.shoulder_max_jump_m, min_separation=cfg.shoulder_min_separation_m)
+        joints[sh_idx] = sh
+        conf[sh_idx] = conf[J_["neck"]]
+        conf[[J_["left_hip"], J_["right_hip"]]] = conf[J_["pelvis"]]
+
+        # limbs: the free voxels go to the nearest limb of last frame (moved with the torso)
+        self._fit_limbs(pts, free, labels, joints, conf, prev, lat, axis_down, st)
+
+        if not st.fresh:
+            self._constrain(joints, conf, prev, cs - st.cs, t - st.t)
+        ok = fill >= cfg.min_torso_fill and nh > 0 and bool(np.all(np.isfinite(joints)))
+        # carry
+        st.disp = joints - prev
+        st.joints = joints
+        st.cs = cs
+        st.lateral = lat
+        st.head_count = max(nh, 1)
+        st.t = t
+        st.fresh = False
+        return joints, conf, labels, bool(ok)
+
+    def _fit_limbs(self, pts, free, labels, joints, conf, prev, lat, axis_down, st) -> None:
+        cfg, md = self.config, self.model
+        shift = joints[J["neck"]] - prev[J["neck"]]
+        names = list(LIMBS)
+        chains = []
+        for name in names:
+            r, mname, e = LIMBS[name]
+            c = np.stack([joints[J[r]], prev[J[mname]] + shift, prev[J[e]] + shift])
+            chains.append(c)
+        idx_free = np.flatnonzero(free)
+        owner, d2 = lb.assign_to_limbs(pts[idx_free], chains)
+        reach = {n: sum(md.limb(n)[:2]) + 0.15 for n in names}
+        for k, name in enumerate(names):
+            r, mname, e = LIMBS[name]
+            sel = idx_free[owner == k]
+            root = joints[J[r]]
+            near = np.einsum("ij,ij->i", pts[sel] - root, pts[sel] - root) <= reach[name] ** 2
+            sel = sel[near]
+            L1, L2, R1, R2 = md.limb(name)
+            if name.endswith("arm"):
+                out_dir = root - joints[J["neck"]]
+                offset = md.torso_r - R1
+            else:
+                out_dir = axis_down
+                offset = R1
+            prev_dirs = st.dirs.get(name) if not st.fresh else None
+            fit = lb.fit_limb(pts[sel], root, out_dir, L1=L1, L2=L2, R1=R1, R2=R2, offset=offset,
+                              prev_dirs=prev_dirs, mode=cfg.limb_mode, sphere_margin=cfg.sphere_margin)
+            joints[J[mname]] = fit.mid
+            joints[J[e]] = fit.end
+            exp1 = np.pi * R1 * R1 * 2 * R1 / self.grid.voxel_m ** 3
+            exp2 = np.pi * R2 * R2 * 2 * R2 / self.grid.voxel_m ** 3
+            conf[J[mname]] = min(1.0, fit.n_mid / max(exp1, 1.0))
+            conf[J[e]] = min(1.0, fit.n_end / max(exp2, 1.0))
+            up_i, lo_i = (PART_INDEX[f"{name.split('_')[0]}_upper_{name.split('_')[1]}"],
+                          PART_INDEX[f"{name.split('_')[0]}_lower_{name.split('_')[1]}"])
+            labels[sel[fit.upper_mask]] = up_i
+            labels[sel[fit.lower_mask]] = lo_i
+            st.dirs[name] = (unit(fit.mid - root), unit(fit.end - fit.mid))
+
+    def _constrain(self, joints: np.ndarray, conf: np.ndarray, prev: np.ndarray, body_disp: np.ndarray,
+                   dt: float) -> None:
+        """No impossible jumps (beyond the paper's validation).
+
+        A torso point moving faster than ``max_joint_speed_m_s`` takes its
+        previous position moved with the tracking cube; a limb joint whose
+        position relative to its parent changes faster keeps its previous
+        direction from the parent (bone length held).
+        """
+        if dt <= 0:
+            return
+        lim = self.config.max_joint_speed_m_s * dt
+        for k in (J["head"], J["neck"], J["pelvis"]):
+            if np.linalg.norm(joints[k] - prev[k] - body_disp) > lim:
+                joints[k] = prev[k] + body_disp
+                conf[k] *= 0.5
+        for r, mname, e in LIMBS.values():
+            for parent, child in ((J[r], J[mname]), (J[mname], J[e])):
+                rel, prel = joints[child] - joints[parent], prev[child] - prev[parent]
+                if np.linalg.norm(rel - prel) > lim:
+                    joints[child] = joints[parent] + unit(prel) * np.linalg.norm(rel)
+                    conf[child] *= 0.5
