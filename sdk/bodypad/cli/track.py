@@ -19,7 +19,7 @@ from urllib.parse import urlencode
 
 import numpy as np
 
-__all__ = ["register", "run", "track", "frame_record"]
+__all__ = ["register", "run", "track", "frame_record", "save_overlay"]
 
 log = logging.getLogger(__name__)
 
@@ -36,6 +36,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--config", type=Path, default=None, metavar="FILE", help="pad config (TOML/JSON)")
     p.add_argument("--grammar", default=None, help="grammar name or file for command events (default: 'default')")
     p.add_argument("--offsets", default=None, help="per-camera frame offsets, comma-separated")
+    p.add_argument("--overlay", type=Path, default=None, metavar="PNG",
+                   help="also save the views of one frame with silhouettes and the tracked skeleton drawn on them")
+    p.add_argument("--overlay-frame", type=int, default=None, metavar="N",
+                   help="frame for --overlay (default: the middle of the recording)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -74,8 +78,13 @@ class _Bar:
 
 
 def track(calibration: Path, videos: list[Path], *, config: Any = None, grammar: Any = None,
-          offsets: list[int] | None = None, registry: Any = None) -> Iterator[dict[str, Any]]:
+          offsets: list[int] | None = None, registry: Any = None, overlay: Path | None = None,
+          overlay_frame: int | None = None) -> Iterator[dict[str, Any]]:
     """Yield CONVENTIONS §5 records, one per frame set of the recording, in order.
+
+    With ``overlay``, frame ``overlay_frame`` (default: the middle one) is
+    also saved as a PNG mosaic of the views with silhouettes and the tracked
+    skeleton drawn on them.
 
     Raises :class:`bodypad.SourceError` / :class:`bodypad.RigError` for bad inputs.
     """
@@ -102,9 +111,35 @@ def track(calibration: Path, videos: list[Path], *, config: Any = None, grammar:
                 step = max(1, n // cfg.segment.clip.frames)
                 used = pipe.segmenter.prime(fs.images for fs in sampler if fs.index % step == 0)
                 log.info("clip background from %d frame sets (every %d)", used, step)
+        n_frames = int(getattr(backend, "n_frames", 0) or 0)
+        at = overlay_frame if overlay_frame is not None else n_frames // 2
         for fs in backend:
             res = pipe.process(fs)
+            if overlay is not None and fs.index == at:
+                save_overlay(overlay, fs.images, res, pipe.cameras)
             yield frame_record(fs.index, fs.t, res.fit, res.pose, res.events)
+
+
+def save_overlay(path: Path, images: Any, result: Any, cameras: Any, *, width: int = 1600) -> Path:
+    """Save the views (silhouettes tinted, tracked skeleton projected) as one PNG mosaic."""
+    import cv2
+
+    from bodypad.view.mosaic import mosaic
+
+    h, w = next(im.shape[:2] for im in images if im is not None)
+    cols = int(np.ceil(np.sqrt(len(images))))
+    rows = int(np.ceil(len(images) / cols))
+    size = (width, int(round(width * rows * h / (cols * w))))
+    fit = result.fit
+    joints = np.asarray(fit.joints, dtype=float) if fit is not None and fit.tracked else None
+    img = mosaic(list(images), list(result.masks), joints, cameras, size=size)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not cv2.imwrite(str(path), img):
+        from bodypad.errors import SourceError
+
+        raise SourceError("cannot write the overlay image", file=path)
+    log.info("overlay of frame %d written to %s", result.index, path)
+    return path
 
 
 def run(args: argparse.Namespace) -> int:
@@ -128,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         with tmp.open("w", encoding="utf-8") as fh:
             for rec in track(args.calibration, list(args.video), config=args.config, grammar=args.grammar,
-                             offsets=offsets):
+                             offsets=offsets, overlay=args.overlay, overlay_frame=args.overlay_frame):
                 fh.write(json.dumps(rec, separators=(",", ":")) + "\n")
                 done += 1
                 tracked += rec["tracked"]

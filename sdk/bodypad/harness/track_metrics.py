@@ -1,0 +1,88 @@
+"""``bodypad track`` output against a reference .trc (e.g. Pose2Sim's triangulation of its demo).
+
+Pure functions. Conventions of the Pose2Sim demo (shared/data/README.md):
+the .trc is OpenSim Y-up, metres; the calibration's z-up world is
+``[Z, X, Y]`` of its columns; row ``Frame# 1`` is video frame 0. bodypad's
+hand is the wrist and its foot the ankle.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+
+from bodypad.errors import BodypadInputError
+
+__all__ = ["TRC_NAMES", "COMPARED", "read_trc", "read_track", "compare_to_trc"]
+
+TRC_NAMES: dict[str, str] = {
+    "left_shoulder": "LShoulder", "right_shoulder": "RShoulder",
+    "left_elbow": "LElbow", "right_elbow": "RElbow",
+    "left_hand": "LWrist", "right_hand": "RWrist",
+    "left_hip": "LHip", "right_hip": "RHip",
+    "left_knee": "LKnee", "right_knee": "RKnee",
+    "left_foot": "LAnkle", "right_foot": "RAnkle",
+    "neck": "Neck", "head": "Head",
+}
+"""bodypad point → .trc marker (hand ↔ wrist, foot ↔ ankle)."""
+
+COMPARED: tuple[str, ...] = tuple(n for n in TRC_NAMES if n not in ("neck", "head"))
+"""The points of the acceptance measure: shoulders, elbows, hands, hips, knees, feet."""
+
+
+def read_trc(path: Path, *, axes: Sequence[int] = (2, 0, 1)) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """Read a .trc file.
+
+    :param axes: which trc column becomes world x, y, z (default ``[Z, X, Y]``: Y-up → z-up).
+    :return: ``(frame0, markers)``: ``frame0`` (F,) int video frame index of each row
+        (``Frame# - 1``), ``markers`` name → (F, 3) float64 metres (NaN where blank).
+    """
+    lines = Path(path).read_text(encoding="utf-8", errors="replace").splitlines()
+    if len(lines) < 6:
+        raise BodypadInputError("too short for a .trc file", file=path)
+    names = [n for n in lines[3].split("\t")[2:] if n.strip()]
+    frames, rows = [], []
+    for ln in lines[5:]:
+        cells = ln.split("\t")
+        if len(cells) < 2 or not cells[0].strip():
+            continue
+        frames.append(int(float(cells[0])) - 1)
+        vals = [float(c) if c.strip() else np.nan for c in cells[2:2 + 3 * len(names)]]
+        vals += [np.nan] * (3 * len(names) - len(vals))
+        rows.append(vals)
+    data = np.asarray(rows, dtype=np.float64).reshape(len(rows), len(names), 3)[:, :, list(axes)]
+    return np.asarray(frames, dtype=int), {n: data[:, i] for i, n in enumerate(names)}
+
+
+def read_track(path: Path) -> list[dict[str, Any]]:
+    """The records of a track JSON Lines file (CONVENTIONS §5)."""
+    import json
+
+    return [json.loads(ln) for ln in Path(path).read_text(encoding="utf-8").splitlines() if ln.strip()]
+
+
+def compare_to_trc(records: Iterable[dict[str, Any]], trc_frames: np.ndarray, markers: dict[str, np.ndarray],
+                   *, points: Sequence[str] = COMPARED) -> dict[str, Any]:
+    """Per-point median distance (over tracked frames with a reference) and their mean, metres.
+
+    :return: ``{"frames": n, "tracked": n, "tracked_fraction": f,
+        "per_point_median_m": {name: m}, "mean_of_medians_m": m}``.
+    """
+    recs = list(records)
+    row_of = {int(f): i for i, f in enumerate(trc_frames)}
+    dists: dict[str, list[float]] = {p: [] for p in points}
+    for r in recs:
+        i = row_of.get(int(r["frame"]))
+        if not r.get("tracked") or i is None:
+            continue
+        for p in points:
+            ref = markers[TRC_NAMES[p]][i]
+            if p in r["joints"] and np.all(np.isfinite(ref)):
+                dists[p].append(float(np.linalg.norm(np.asarray(r["joints"][p]) - ref)))
+    med = {p: float(np.median(d)) if d else float("nan") for p, d in dists.items()}
+    tracked = sum(bool(r.get("tracked")) for r in recs)
+    good = [v for v in med.values() if np.isfinite(v)]
+    return {"frames": len(recs), "tracked": tracked, "tracked_fraction": tracked / max(len(recs), 1),
+            "per_point_median_m": med, "mean_of_medians_m": float(np.mean(good)) if len(good) == len(med) else float("nan")}

@@ -1,0 +1,53 @@
+"""``bodypad track``: bad input exits 2; on the real Pose2Sim demo it tracks against the reference .trc."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from bodypad.cli import main
+from bodypad.harness.track_metrics import COMPARED, compare_to_trc, read_track, read_trc
+
+
+def test_missing_video_is_bad_input(tmp_path, capsys):
+    rig = tmp_path / "rig.toml"
+    rig.write_text("[cam_01]\nname = 'a'\nsize = [4, 3]\nmatrix = [[1, 0, 2], [0, 1, 1.5], [0, 0, 1]]\n"
+                   "distortions = [0, 0, 0, 0]\nrotation = [0, 0, 0]\ntranslation = [0, 0, 1]\n")
+    code = main(["track", "--calibration", str(rig), "--video", str(tmp_path / "nope.mp4"),
+                 "--out", str(tmp_path / "t.jsonl")])
+    err = capsys.readouterr().err
+    assert code == 2 and "nope.mp4" in err and "Traceback" not in err
+    assert not (tmp_path / "t.jsonl").exists()
+
+
+def test_a_video_count_that_does_not_match_the_calibration_is_bad_input(pose2sim_demo, tmp_path, capsys):
+    code = main(["track", "--calibration", str(pose2sim_demo / "calibration" / "Calib.qca.txt"),
+                 "--video", str(pose2sim_demo / "videos" / "cam01.mp4"), "--out", str(tmp_path / "t.jsonl"),
+                 "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2 and "4" in err and "Traceback" not in err
+
+
+@pytest.mark.slow
+@pytest.mark.realdata
+def test_pose2sim_demo_is_tracked_close_to_its_reference(pose2sim_demo, tmp_path):
+    out = tmp_path / "track.jsonl"
+    videos = sorted((pose2sim_demo / "videos").glob("cam0*.mp4"))
+    args = ["track", "--calibration", str(pose2sim_demo / "calibration" / "Calib.qca.txt"), "--out", str(out),
+            "--quiet", "--overlay", str(tmp_path / "overlay.png")]
+    for v in videos:
+        args += ["--video", str(v)]
+    assert main(args) == 0
+    records = read_track(out)
+    assert [r["frame"] for r in records] == list(range(100))
+    for r in records:  # every line keeps CONVENTIONS §5
+        assert set(r) == {"frame", "t", "tracked", "joints", "pose", "events"}
+        assert (len(r["joints"]) == 15) == r["tracked"]
+    json.dumps(records)
+    frames, markers = read_trc(next((pose2sim_demo / "reference").glob("*.trc")))
+    m = compare_to_trc(records, frames, markers)
+    assert m["tracked_fraction"] >= 0.8, m
+    assert m["mean_of_medians_m"] <= 0.080, m
+    assert set(m["per_point_median_m"]) == set(COMPARED)
+    assert (tmp_path / "overlay.png").stat().st_size > 0
