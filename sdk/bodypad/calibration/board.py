@@ -34,6 +34,7 @@ __all__ = ["Board", "parse_board", "detect_corners", "ordering_is_unique", "to_g
 log = logging.getLogger(__name__)
 
 _SUBPIX_CRITERIA = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 40, 1e-3)
+_SB_MAX_SIDE = 1000
 
 
 @dataclass(frozen=True)
@@ -119,13 +120,39 @@ def detect_corners(image: np.ndarray, board: Board, *, canonical: bool = True) -
         pts = cv2.cornerSubPix(gray, pts.reshape(-1, 1, 2), (half, half), (-1, -1), _SUBPIX_CRITERIA)
         pts = pts.reshape(-1, 2).astype(np.float64)
     else:
-        ok, corners = cv2.findChessboardCornersSB(gray, board.pattern,
+        # the sector-based detector, on an image at most ~1000 px across (it is slow on large ones),
+        # its corners then refined on the full image
+        s = min(1.0, _SB_MAX_SIDE / max(gray.shape))
+        small = cv2.resize(gray, None, fx=s, fy=s, interpolation=cv2.INTER_AREA) if s < 1.0 else gray
+        ok, corners = cv2.findChessboardCornersSB(small, board.pattern,
                                                   flags=cv2.CALIB_CB_EXHAUSTIVE | cv2.CALIB_CB_ACCURACY)
         if not ok:
             return None
         log.debug("board found by the sector-based detector after the classic one failed")
-        pts = corners.reshape(-1, 2).astype(np.float64)
+        pts = (corners.reshape(-1, 2).astype(np.float64) + 0.5) / s - 0.5
+        if s < 1.0:
+            pts = _sb_full_resolution(gray, pts, board)
     return canonical_order(gray, pts, board) if canonical else pts
+
+
+def _sb_full_resolution(gray: np.ndarray, approx: np.ndarray, board: Board) -> np.ndarray:
+    """Corners found on a reduced image → accurate full-resolution corners.
+
+    Runs the sector-based detector again on the full-resolution crop around
+    the board (its own accurate refinement); falls back to cornerSubPix.
+    """
+    grid = approx.reshape(board.rows, board.cols, 2)
+    spacing = float(np.median(np.linalg.norm(np.diff(grid, axis=1), axis=2)))
+    lo = np.maximum(np.floor(approx.min(axis=0) - 1.5 * spacing), 0).astype(int)
+    hi = np.minimum(np.ceil(approx.max(axis=0) + 1.5 * spacing), [gray.shape[1], gray.shape[0]]).astype(int)
+    crop = np.ascontiguousarray(gray[lo[1] : hi[1], lo[0] : hi[0]])
+    ok, corners = cv2.findChessboardCornersSB(crop, board.pattern, flags=cv2.CALIB_CB_ACCURACY)
+    if ok:
+        return corners.reshape(-1, 2).astype(np.float64) + lo
+    pts = approx.astype(np.float32)
+    half = _subpix_half_window(pts, board)
+    pts = cv2.cornerSubPix(gray, pts.reshape(-1, 1, 2), (half, half), (-1, -1), _SUBPIX_CRITERIA)
+    return pts.reshape(-1, 2).astype(np.float64)
 
 
 def _subpix_half_window(pts: np.ndarray, board: Board) -> int:

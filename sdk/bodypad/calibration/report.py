@@ -1,9 +1,10 @@
 """Reprojection reports: a text summary and a picture per camera.
 
-The picture shows one of the camera's images, dimmed, with every detected
-corner (green circle) and the calibrated model's reprojection of it (red
-cross), the error drawn as a yellow line magnified ``gain`` times, so a good
-calibration shows red crosses sitting in green circles and short lines.
+The picture shows each board view the camera used, dimmed, with every
+detected corner (green circle) and the calibrated model's reprojection of it
+(red cross), the error drawn as a yellow line magnified ``gain`` times, and a
+residual plot of all corners' errors in pixels: a good calibration shows
+crosses in circles, short lines and a tight blob well inside the 0.5 px ring.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import numpy as np
 from bodypad.calibration.extrinsics import ExtrinsicsResult
 from bodypad.calibration.intrinsics import IntrinsicsResult
 
-__all__ = ["intrinsics_text", "extrinsics_text", "draw_reprojection", "write_intrinsics_report",
+__all__ = ["intrinsics_text", "extrinsics_text", "reprojection_picture", "write_intrinsics_report",
            "write_extrinsics_report"]
 
 
@@ -57,32 +58,78 @@ def extrinsics_text(result: ExtrinsicsResult, *, sources: Sequence[Sequence[str]
     return "\n".join(lines) + "\n"
 
 
-def draw_reprojection(image: np.ndarray, detected: Sequence[np.ndarray], reprojected: Sequence[np.ndarray], *,
-                      title: str = "", gain: float = 20.0, max_side: int = 1000) -> np.ndarray:
-    """(H, W[, 3]) uint8 image + lists of (N, 2) detected / reprojected pixels → BGR uint8 picture.
+def reprojection_picture(images: Sequence[np.ndarray | None], detected: Sequence[np.ndarray],
+                         reprojected: Sequence[np.ndarray], *, title: str = "", info: Sequence[str] = (),
+                         gain: float = 40.0, tile_height: int = 420) -> np.ndarray:
+    """One picture per camera: a tile per view plus a residual plot → (H, W, 3) BGR uint8.
 
-    Scaled so that its longer side is at most ``max_side`` pixels.
+    ``images[k]`` (H, W[, 3]) uint8 (or None: a blank tile) is view ``k``, with
+    ``detected[k]`` / ``reprojected[k]`` (N, 2) pixels. Tiles show detected
+    corners (green circles), reprojections (red crosses) and each error as a
+    yellow line ``gain`` times as long; the residual plot shows every corner's
+    error vector (reprojected − detected) in pixels, rings at 0.25, 0.5, 1 px.
     """
+    tiles = [_tile(im, det, rep, gain, tile_height) for im, det, rep in zip(images, detected, reprojected)]
+    panel = _residual_panel([r - d for d, r in zip(detected, reprojected)], tile_height)
+    tiles.append(panel)
+    per_row = max(1, min(len(tiles), int(np.ceil(np.sqrt(len(tiles) * 2.0)))))
+    rows = []
+    for i in range(0, len(tiles), per_row):
+        row = tiles[i : i + per_row]
+        rows.append(np.hstack(row))
+    body = np.vstack([_pad_width(r, max(x.shape[1] for x in rows)) for r in rows])
+    header = np.full((26 + 22 * (len(info) + 1), body.shape[1], 3), 255, np.uint8)
+    lines = [title, *info, f"green o detected, red + reprojected, yellow = error x{gain:g}"]
+    for k, line in enumerate(lines):
+        cv2.putText(header, line, (8, 22 + 22 * k), cv2.FONT_HERSHEY_SIMPLEX, 0.55 if k else 0.65, (20, 20, 20),
+                    2 if k == 0 else 1, cv2.LINE_AA)
+    return np.vstack([header, body])
+
+
+def _pad_width(img: np.ndarray, w: int) -> np.ndarray:
+    if img.shape[1] >= w:
+        return img
+    return np.hstack([img, np.full((img.shape[0], w - img.shape[1], 3), 255, np.uint8)])
+
+
+def _tile(image: np.ndarray | None, det: np.ndarray, rep: np.ndarray, gain: float, th: int) -> np.ndarray:
+    if image is None:
+        return np.full((th, th * 3 // 4, 3), 40, np.uint8)
     img = image if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
-    img = (img.astype(np.float32) * 0.55).astype(np.uint8)
-    s = min(1.0, max_side / max(img.shape[:2]))
-    if s < 1.0:
-        img = cv2.resize(img, None, fx=s, fy=s, interpolation=cv2.INTER_AREA)
-    r = max(3, int(round(6 * s + 2)))
-    for det, rep in zip(detected, reprojected):
-        for p, q in zip(np.asarray(det) * s, np.asarray(rep) * s):
-            if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
-                continue
-            end = p + (q - p) * gain
-            cv2.line(img, _pt(p), _pt(end), (0, 230, 255), 1, cv2.LINE_AA)
-            cv2.circle(img, _pt(p), r, (60, 220, 60), 1, cv2.LINE_AA)
-            cv2.drawMarker(img, _pt(q), (40, 40, 255), cv2.MARKER_CROSS, r + 2, 1, cv2.LINE_AA)
-    y = 22
-    for line in [title, f"green o detected, red + reprojected, yellow error x{gain:g}"]:
-        if line:
-            cv2.putText(img, line, (8, y), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 3, cv2.LINE_AA)
-            cv2.putText(img, line, (8, y), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (255, 255, 255), 1, cv2.LINE_AA)
-            y += 22
+    s = th / img.shape[0]
+    img = cv2.resize(img, (max(1, int(round(img.shape[1] * s))), th), interpolation=cv2.INTER_AREA)
+    img = (img.astype(np.float32) * 0.5).astype(np.uint8)
+    for p, q in zip(np.asarray(det) * s, np.asarray(rep) * s):
+        if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
+            continue
+        cv2.line(img, _pt(p), _pt(p + (q - p) * gain), (0, 230, 255), 1, cv2.LINE_AA)
+        cv2.circle(img, _pt(p), 4, (60, 220, 60), 1, cv2.LINE_AA)
+        cv2.drawMarker(img, _pt(q), (60, 60, 255), cv2.MARKER_CROSS, 6, 1, cv2.LINE_AA)
+    return img
+
+
+def _residual_panel(residuals: Sequence[np.ndarray], size: int) -> np.ndarray:
+    img = np.full((size, size, 3), 255, np.uint8)
+    c = size // 2
+    all_r = np.concatenate([np.asarray(r) for r in residuals]) if residuals else np.zeros((0, 2))
+    extent = max(1.0, float(np.nanmax(np.abs(all_r))) * 1.1) if all_r.size else 1.0
+    scale = (size / 2 - 20) / extent
+    for ring in (0.25, 0.5, 1.0, 2.0, 4.0):
+        if ring <= extent:
+            cv2.circle(img, (c, c), int(ring * scale), (200, 200, 200), 1, cv2.LINE_AA)
+            cv2.putText(img, f"{ring:g} px", (c + int(ring * scale * 0.71) + 2, c - int(ring * scale * 0.71)),
+                        cv2.FONT_HERSHEY_SIMPLEX, 0.4, (120, 120, 120), 1, cv2.LINE_AA)
+    cv2.line(img, (c, 10), (c, size - 10), (220, 220, 220), 1)
+    cv2.line(img, (10, c), (size - 10, c), (220, 220, 220), 1)
+    colours = [(200, 80, 30), (30, 140, 30), (30, 30, 200), (160, 30, 160), (30, 160, 190), (120, 120, 0),
+               (0, 90, 200), (90, 0, 90)]
+    for k, r in enumerate(residuals):
+        for d in np.asarray(r):
+            if np.all(np.isfinite(d)):
+                cv2.circle(img, (int(c + d[0] * scale), int(c + d[1] * scale)), 2, colours[k % len(colours)], -1,
+                           cv2.LINE_AA)
+    cv2.putText(img, "residuals (reprojected - detected), px", (8, size - 10), cv2.FONT_HERSHEY_SIMPLEX, 0.42,
+                (60, 60, 60), 1, cv2.LINE_AA)
     return img
 
 
@@ -90,33 +137,43 @@ def _pt(p: np.ndarray) -> tuple[int, int]:
     return int(round(float(p[0]))), int(round(float(p[1])))
 
 
-def write_intrinsics_report(result: IntrinsicsResult, image: np.ndarray, directory: Path) -> list[Path]:
-    """Write ``<name>-intrinsics.txt`` and ``<name>-intrinsics.png`` (all used views on ``image``)."""
+def write_intrinsics_report(result: IntrinsicsResult, images: Sequence[np.ndarray | None],
+                            directory: Path) -> list[Path]:
+    """Write ``<name>-intrinsics.txt`` and ``<name>-intrinsics.png``; ``images[k]`` is ``result.views[k]``'s image."""
     directory.mkdir(parents=True, exist_ok=True)
-    name = result.camera.name
-    txt = directory / f"{name}-intrinsics.txt"
+    cam = result.camera
+    txt = directory / f"{cam.name}-intrinsics.txt"
     txt.write_text(intrinsics_text(result), encoding="utf-8")
-    used = result.used_views
-    pic = draw_reprojection(image, [v.corners for v in used], [v.reprojected for v in used],
-                            title=f"{name}: {len(used)} views, RMS {result.rms_px:.2f} px")
-    png = directory / f"{name}-intrinsics.png"
+    used = [k for k, v in enumerate(result.views) if v.used]
+    K = cam.K
+    pic = reprojection_picture(
+        [images[k] for k in used], [result.views[k].corners for k in used], [result.views[k].reprojected for k in used],
+        title=f"{cam.name}: intrinsics from {len(used)} of {len(result.views)} views, RMS {result.rms_px:.3f} px",
+        info=[f"fx {K[0, 0]:.1f}  fy {K[1, 1]:.1f}  cx {K[0, 2]:.1f}  cy {K[1, 2]:.1f} px; "
+              f"k1 {cam.distortions[0]:+.4f} k2 {cam.distortions[1]:+.4f}; coverage {result.coverage:.0%}"])
+    png = directory / f"{cam.name}-intrinsics.png"
     cv2.imwrite(str(png), pic)
     return [txt, png]
 
 
-def write_extrinsics_report(result: ExtrinsicsResult, images: Sequence[np.ndarray | None], directory: Path, *,
-                            sources: Sequence[Sequence[str]] | None = None) -> list[Path]:
-    """Write ``extrinsics.txt`` and ``<name>-extrinsics.png`` per camera (its views on ``images[c]``)."""
+def write_extrinsics_report(result: ExtrinsicsResult, images: Sequence[Sequence[np.ndarray | None]],
+                            directory: Path, *, sources: Sequence[Sequence[str]] | None = None) -> list[Path]:
+    """Write ``extrinsics.txt`` and ``<name>-extrinsics.png`` per camera; ``images[c][v]`` is camera c's view v."""
+    from bodypad.camera import Camera
+
     directory.mkdir(parents=True, exist_ok=True)
     txt = directory / "extrinsics.txt"
     txt.write_text(extrinsics_text(result, sources=sources), encoding="utf-8")
     out = [txt]
     for c, spec in enumerate(result.rig.cameras):
-        if images[c] is None:
-            continue
         keys = sorted(k for k in result.errors if k[1] == c)
-        pic = draw_reprojection(images[c], [result.detected[k] for k in keys], [result.reprojected[k] for k in keys],
-                                title=f"{spec.name}: RMS {result.rms_px[spec.name]:.2f} px")
+        if not keys:
+            continue
+        centre = Camera.from_spec(spec).centre
+        pic = reprojection_picture(
+            [images[c][v] for v, _ in keys], [result.detected[k] for k in keys], [result.reprojected[k] for k in keys],
+            title=f"{spec.name}: extrinsics, {len(keys)} views, RMS {result.rms_px[spec.name]:.3f} px",
+            info=[f"camera at ({centre[0]:+.3f}, {centre[1]:+.3f}, {centre[2]:+.3f}) m, world = floor board (z up)"])
         p = directory / f"{spec.name}-extrinsics.png"
         cv2.imwrite(str(p), pic)
         out.append(p)

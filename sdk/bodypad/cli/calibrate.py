@@ -83,8 +83,8 @@ def run_intrinsics(args: argparse.Namespace) -> int:
     result = calibrate_intrinsics(files, board, name=args.camera, fix_k3=args.fix_k3)
     save_rig(Rig(cameras=[result.camera], metadata={"calibration": "intrinsics", "board": args.board,
                                                       "square_m": args.square}), args.out)
-    first = next(v.source for v in result.views if v.used)
-    written = write_intrinsics_report(result, cv2.imread(first), _report_dir(args))
+    images = [cv2.imread(v.source) if v.used else None for v in result.views]
+    written = write_intrinsics_report(result, images, _report_dir(args))
     print(intrinsics_text(result), end="")
     print(f"wrote {args.out} and {', '.join(str(p) for p in written)}")
     return 0
@@ -123,22 +123,21 @@ def run_extrinsics(args: argparse.Namespace) -> int:
                                 got=", ".join(f"{n}: {k}" for n, k in counts.items()))
     V = next(iter(counts.values()))
     views: list[dict[int, object]] = [{} for _ in range(V)]
-    floor_images = []
+    images: list[list[object]] = [[] for _ in names]
     for c, name in enumerate(names):
         for v, f in enumerate(per_cam[name]):
             im = cv2.imread(f)
             if im is None:
                 raise BodypadInputError("cannot read the image", file=f, expected="an image file", got="unreadable")
-            if v == args.floor_view:
-                floor_images.append(im)
             views[v][c] = detect_corners(im, board)
+            images[c].append(im if views[v][c] is not None else None)
             if views[v][c] is None:
                 print(f"{f}: board not found; view skipped for {name}")
     result = calibrate_extrinsics(cams, views, board, floor_view=args.floor_view,
                                   metadata={"board": args.board, "square_m": args.square})
     save_rig(result.rig, args.out)
     sources = [per_cam[n] for n in names]
-    written = write_extrinsics_report(result, floor_images, _report_dir(args), sources=sources)
+    written = write_extrinsics_report(result, images, _report_dir(args), sources=sources)
     print(extrinsics_text(result, sources=sources), end="")
     print(f"wrote {args.out} and {', '.join(str(p) for p in written)}")
     return 0

@@ -215,13 +215,12 @@ def _opencv_camera(path: Path, key: str, node: dict[str, Any], *, single: bool) 
     if d_key is None:
         raise RigError("missing required field", file=path, field=pre + "dist_coeffs",
                        expected="distortion coefficients (k1, k2, p1, p2[, k3])", got="nothing")
-    dist = np.asarray(node[d_key], dtype=np.float64).ravel()
-    as_array(dist.tolist(), (dist.size,), file=path, field=pre + d_key)
+    dist = _flat(node[d_key], file=path, field=pre + d_key)
     if "image_width" in node and "image_height" in node:
         size = [node["image_width"], node["image_height"]]
     elif _find(node, ("image_size", "imageSize", "size")) is not None:
         s = node[_find(node, ("image_size", "imageSize", "size"))]
-        size = np.asarray(s, dtype=np.float64).ravel().tolist()
+        size = _flat(s, file=path, field=pre + "image_size").tolist()
     else:
         raise RigError("missing required field", file=path, field=pre + "image_width",
                        expected="image_width and image_height (or image_size = [w, h])", got="nothing")
@@ -232,9 +231,9 @@ def _opencv_camera(path: Path, key: str, node: dict[str, Any], *, single: bool) 
         raise RigError("a rotation without a translation", file=path, field=pre + "T",
                        expected="T / tvec (3 numbers, metres)", got="nothing")
     if t_key is not None:
-        t = as_array(np.asarray(node[t_key], dtype=np.float64).ravel().tolist(), (3,), file=path, field=pre + t_key)
+        t = as_array(_flat(node[t_key], file=path, field=pre + t_key).tolist(), (3,), file=path, field=pre + t_key)
         if r_key is not None:
-            rv = np.asarray(node[r_key], dtype=np.float64)
+            rv = _flat(node[r_key], file=path, field=pre + r_key)
             if rv.size == 9:
                 R = check_rotation_matrix(as_array(rv.reshape(3, 3).tolist(), (3, 3), file=path, field=pre + r_key),
                                           file=path, field=pre + r_key)
@@ -242,7 +241,7 @@ def _opencv_camera(path: Path, key: str, node: dict[str, Any], *, single: bool) 
             else:
                 rot = as_array(rv.ravel().tolist(), (3,), file=path, field=pre + r_key).tolist()
         elif v_key is not None:
-            rot = as_array(np.asarray(node[v_key], dtype=np.float64).ravel().tolist(), (3,), file=path,
+            rot = as_array(_flat(node[v_key], file=path, field=pre + v_key).tolist(), (3,), file=path,
                            field=pre + v_key).tolist()
         else:
             raise RigError("a translation without a rotation", file=path, field=pre + "R",
@@ -250,6 +249,21 @@ def _opencv_camera(path: Path, key: str, node: dict[str, Any], *, single: bool) 
         cam["rotation"] = rot
         cam["translation"] = t.tolist()
     return cam
+
+
+def _flat(value: Any, *, file: Path, field: str) -> np.ndarray:
+    """A FileStorage value (matrix, sequence or number) → flat finite float64 array, or RigError."""
+    try:
+        if isinstance(value, (str, dict)) or value is None:
+            raise TypeError
+        arr = np.asarray(value, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise RigError("must be numbers", file=file, field=field, expected="a matrix or list of numbers",
+                       got=_short(value)) from None
+    if not np.all(np.isfinite(arr)):
+        raise RigError("must be finite numbers", file=file, field=field, expected="finite numbers",
+                       got=_short(arr.tolist()))
+    return arr
 
 
 def _find(node: dict[str, Any], keys: tuple[str, ...]) -> str | None:
@@ -261,6 +275,10 @@ def _find(node: dict[str, Any], keys: tuple[str, ...]) -> str | None:
 
 def _node(n: "cv2.FileNode") -> Any:
     """A FileNode → nested Python (dict / list / float / str / ndarray for opencv-matrix)."""
+    if n.isMap() and ({"rows", "cols", "data"} <= set(n.keys()) or {"sizes", "data"} <= set(n.keys())):
+        # an opencv-matrix or opencv-nd-matrix
+        m = n.mat()
+        return None if m is None else np.asarray(m, dtype=np.float64)
     if n.isMap():
         out = {}
         for k in n.keys():
