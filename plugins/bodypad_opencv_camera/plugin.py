@@ -12,10 +12,15 @@ Query options override ``CaptureConfig`` (``width``, ``height``, ``fps``,
 ``fourcc``, ``sync_tolerance_s``, ``incomplete``). Paths and stable ids are
 resolved again at every (re)open, so a camera that comes back as another
 ``/dev/videoN`` after a replug is still found.
+
+A stalled camera is declared lost after ``read_timeout_s``: OpenCV's V4L2
+backend does not honour a read timeout property, so the first open sets
+``OPENCV_VIDEOIO_V4L_SELECT_TIMEOUT`` (seconds, unless already set).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 from typing import Any
@@ -84,6 +89,10 @@ def _opener(spec: str, cfg: CaptureConfig):
         api = cv2.CAP_V4L2
 
     def open_fn():
+        if api is not None:
+            # OpenCV's V4L2 backend ignores CAP_PROP_READ_TIMEOUT_MSEC and waits this long (default 10 s)
+            # in select() for a stalled camera; it reads the variable once, at the first V4L2 capture.
+            os.environ.setdefault("OPENCV_VIDEOIO_V4L_SELECT_TIMEOUT", str(max(1, math.ceil(cfg.read_timeout_s))))
         target, dev_id = device_target(spec)
         g = open_videocapture(target, config=cfg, api=api, label=spec)
         g.granted["device"] = str(target)
