@@ -49,7 +49,7 @@ from bodypad.models.events import CameraConnectedEvent, CameraLostEvent, FramesD
 
 __all__ = [
     "Grabber", "CvGrabber", "open_videocapture", "CameraReader", "LiveBackend", "placeholder_rig",
-    "capture_config", "split_devices", "OPTION_KEYS",
+    "capture_config", "split_devices", "fourcc_str", "OPTION_KEYS",
 ]
 
 log = logging.getLogger(__name__)
@@ -97,8 +97,15 @@ class CvGrabber:
             self._cap.release()
             self._cap = None
 
+    def __enter__(self) -> "CvGrabber":
+        return self
 
-def _fourcc_str(code: float) -> str:
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def fourcc_str(code: float) -> str:
+    """The four characters of an OpenCV FOURCC property value (``"MJPG"``), or ``""``."""
     c = int(code)
     s = "".join(chr((c >> (8 * i)) & 0xFF) for i in range(4))
     return s if s.isprintable() and s.strip() else ""
@@ -145,7 +152,7 @@ def open_videocapture(target: "int | str", *, config: CaptureConfig, api: int | 
             cap.set(cv2.CAP_PROP_FPS, config.fps)
     granted: dict[str, Any] = {
         "width": int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), "height": int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)),
-        "fps": float(cap.get(cv2.CAP_PROP_FPS)), "fourcc": _fourcc_str(cap.get(cv2.CAP_PROP_FOURCC)),
+        "fps": float(cap.get(cv2.CAP_PROP_FPS)), "fourcc": fourcc_str(cap.get(cv2.CAP_PROP_FOURCC)),
         "backend": cap.getBackendName(), "requested": requested,
     }
     differs = {k: (v, granted[k]) for k, v in requested.items()

@@ -22,11 +22,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def probe_opencv(nodes: list[str]) -> list[dict[str, Any]]:
-    """Try to open each capture node with OpenCV; what it reports (size, fps, pixel format) or why not."""
+def probe_opencv(nodes: "list[str] | list[int]") -> list[dict[str, Any]]:
+    """Try to open each capture node (or index) with OpenCV; what it reports (size, fps, pixel format)."""
     import cv2
 
-    from bodypad.capture.live import _fourcc_str
+    from bodypad.capture.live import fourcc_str
 
     out = []
     for node in nodes:
@@ -37,7 +37,7 @@ def probe_opencv(nodes: list[str]) -> list[dict[str, Any]]:
                 continue
             out.append({"device": node, "opens": True, "width": int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)),
                         "height": int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT)), "fps": float(cap.get(cv2.CAP_PROP_FPS)),
-                        "fourcc": _fourcc_str(cap.get(cv2.CAP_PROP_FOURCC))})
+                        "fourcc": fourcc_str(cap.get(cv2.CAP_PROP_FOURCC))})
         finally:
             cap.release()
     return out
@@ -48,8 +48,11 @@ def gather(*, open_devices: bool = True, **discover_kw: Any) -> dict[str, Any]:
     from bodypad.capture.usb import capture_nodes, discover
 
     found = discover(**discover_kw)
-    nodes = capture_nodes(**{k: v for k, v in discover_kw.items() if k in ("sysfs", "dev_root")})
-    devices = probe_opencv(nodes) if open_devices else [{"device": n, "opens": None} for n in nodes]
+    if sys.platform.startswith("linux"):
+        nodes: list = capture_nodes(**{k: v for k, v in discover_kw.items() if k in ("sysfs", "dev_root")})
+        devices = probe_opencv(nodes) if open_devices else [{"device": n, "opens": None} for n in nodes]
+    else:  # no device nodes to list: try the first indices, keep those that open
+        devices = [d for d in probe_opencv(list(range(8))) if d["opens"]] if open_devices else []
     by_node = {n: c for c in found.cameras for n in c.video_nodes}
     for d in devices:
         cam = by_node.get(d["device"])
