@@ -110,3 +110,13 @@ def test_watcher_thread_is_joined_on_close():
 
 def test_udev_rule_matches_video_interfaces():
     assert 'ENV{ID_USB_INTERFACES}=="*:0e????:*"' in UDEV_RULE and 'TAG+="uaccess"' in UDEV_RULE
+
+
+def test_a_broken_string_descriptor_is_skipped_not_taken_for_a_permission_problem():
+    cam = c920()
+    cam.i_serial = 7  # the device names a string it does not have (the fake answers EPIPE, like real ones)
+    d = discover(backend=FakeUsbBackend([cam]), sysfs=None)
+    (c,) = d.cameras
+    assert c.product == "HD Pro Webcam C920" and c.serial is None
+    assert c.device_id == "usb:046d:082d:port:1-2"
+    assert all("permission" not in p for p in d.problems)

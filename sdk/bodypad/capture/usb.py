@@ -166,9 +166,11 @@ def _read_strings(dev: Any) -> tuple[dict[str, str | None], str | None]:
         try:
             value = getattr(dev, attr)
         except (ValueError, usb.core.USBError, NotImplementedError) as exc:
-            denied = isinstance(exc, ValueError) or getattr(exc, "errno", None) in (errno_mod.EACCES, errno_mod.EPERM)
-            why = "permission denied" if denied else f"{type(exc).__name__}: {exc}"
-            return out, why
+            # pyusb turns "cannot open the device" into an empty LANGID table → ValueError
+            if isinstance(exc, ValueError) or getattr(exc, "errno", None) in (errno_mod.EACCES, errno_mod.EPERM):
+                return out, "permission denied"
+            log.debug("%04x:%04x: cannot read string %d: %s", dev.idVendor, dev.idProduct, index, exc)
+            continue  # a device with a broken string descriptor: the others may still be readable
         out[key] = value.strip() if isinstance(value, str) else value
     return out, None
 
