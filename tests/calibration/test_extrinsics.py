@@ -6,40 +6,9 @@ import pytest
 from bodypad.calibration import Board, calibrate_extrinsics, detect_corners
 from bodypad.camera import Camera
 from bodypad.errors import BodypadInputError
-from calib_scene import make_camera, render_board, rot, rotation_angle_deg
+from calib_scene import R_FLOOR, T_FLOOR, check_pose, intrinsics_only, render_board, ring_cameras, rot
 
 BOARD = Board(7, 6, 0.12)
-# the floor board in the renderer's world: turned 30° about z, its first corner at (-0.4, 0.3, 0)
-R_FLOOR = rot([0, 0, 1], 30)
-T_FLOOR = np.array([-0.4, 0.3, 0.0])
-
-
-def ring_cameras(n=4, radius=3.0):
-    cams = []
-    for k in range(n):
-        a = np.radians(40 + 360 / n * k + 7 * k)
-        cams.append(make_camera(f"cam_{k + 1:02d}", eye=[radius * np.cos(a), radius * np.sin(a), 1.9 + 0.15 * k],
-                                target=[0, 0, 0.4], f=620.0, dist=(-0.08, 0.01, 0.0, 0.0, 0.0)))
-    return cams
-
-
-def intrinsics_only(cams):
-    return [c.to_spec().model_copy(update={"rotation": None, "translation": None}) for c in cams]
-
-
-def expected_in_board_world(cam: Camera):
-    """The true camera centre and world → camera rotation, expressed in the floor board's frame."""
-    centre = R_FLOOR.T @ (cam.centre - T_FLOOR)
-    return centre, cam.R @ R_FLOOR
-
-
-def check_pose(found: Camera, truth: Camera):
-    centre, R = expected_in_board_world(truth)
-    dist_m = float(np.linalg.norm(found.centre - centre))
-    angle = rotation_angle_deg(found.R, R)
-    assert dist_m < 0.01, f"{found.name}: position off by {dist_m * 100:.2f} cm"
-    assert angle < 0.2, f"{found.name}: rotation off by {angle:.3f}°"
-    return dist_m, angle
 
 
 @pytest.fixture(scope="module")
