@@ -1,16 +1,35 @@
-"""``bodypad bench``: speed measured side by side in one run, medians (never timed assertions in tests)."""
+"""``bodypad bench``: speed and memory measured side by side in one run, medians.
+
+Never timed assertions in tests: this machine is shared and noisy, so speed
+is a report. Frames are rendered once before any timing (rendering excluded)
+from a scripted sequence with walking and arm movement, so no frame repeats.
+
+Keys (the performance issue): ``e2e_20mm``, ``e2e_10mm`` (through
+``bodypad.open``: fps of frame sets whose results reach ``poll()``, the
+median processing ms, and the median latency from a set's arrival to its
+results), ``stages_ms_20mm``, ``carve_20mm`` (with the naive
+``cv2.projectPoints`` reference measured in the same run), ``cameras_fps_20mm``,
+``memory`` and ``machine``.
+"""
 
 from __future__ import annotations
 
+import gc
+import logging
 import os
 import platform
+import threading
 import time
 from typing import Any, Callable
 
 import cv2
 import numpy as np
 
-__all__ = ["run_bench", "format_table", "median_ms"]
+__all__ = ["run_bench", "format_table", "median_ms", "machine", "rss_mb", "render_frames", "e2e"]
+
+from bodypad.hookspecs import hookimpl
+
+log = logging.getLogger(__name__)
 
 
 def median_ms(fn: Callable[[int], Any], n: int, warmup: int = 3) -> float:
@@ -35,8 +54,153 @@ def machine() -> dict[str, Any]:
     }
 
 
+def rss_mb() -> float:
+    """Resident memory of this process now, MB (Linux /proc; 0 where unknown)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("VmRSS:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return 0.0
+
+
+def render_frames(n: int, *, cameras: int = 4, size: tuple[int, int] = (640, 480), seed: int = 0):
+    """A moving-player sequence, pre-rendered: (world, list of per-camera image lists), ``n`` frame sets.
+
+    The scripted ``locomotion`` motion (walking, turning, arm movement) after
+    the empty start, so every frame differs.
+    """
+    from bodypad.synthetic import World
+
+    fps = 25.0
+    empty = 2.0  # the world's default empty start, which the background model learns from
+    world = World("man", motion="locomotion", cameras=cameras, size=size, seed=seed, seconds=empty + n / fps + 1.0)
+    frames = [world.frame(i) for i in range(world.n_frames)]
+    return world, frames
+
+
+class _FrameClock:
+    """Observer plugin: when each frame's results became available (bodypad_on_frame)."""
+
+    def __init__(self) -> None:
+        self.done: list[tuple[int, float, float, float]] = []  # (index, arrival, done, processing ms)
+        self.lock = threading.Lock()
+
+    @hookimpl
+    def bodypad_on_frame(self, result: Any) -> None:
+        now = time.perf_counter()
+        ms = float(sum(result.timings_ms.values()))
+        with self.lock:
+            self.done.append((result.index, result.arrival, now, ms))
+
+
+def _through_pad(world: Any, frames: list, *, voxel_m: float, live: bool, rate_fps: float,
+                 seconds_cap: float) -> list[tuple[int, float, float, float]]:
+    import bodypad
+    from bodypad.capture.memory import MemoryBackend
+
+    clock = _FrameClock()
+    lo, hi = world.play_volume
+    cfg = {"carve": {"voxel_m": voxel_m, "bounds": [list(map(float, lo)), list(map(float, hi))]}}
+    backend = MemoryBackend(world.rig, frames, fps=rate_fps, live=live, pace=live)
+    t_start = time.perf_counter()
+    with bodypad.open(backend, config=cfg, plugins=[clock]) as pad:
+        while not pad.ended and time.perf_counter() - t_start < seconds_cap:
+            pad.poll()
+            time.sleep(0.002)
+    return list(clock.done)
+
+
+def e2e(world: Any, frames: list, *, voxel_m: float, skip: int, latency_frames: int = 100,
+        seconds_cap: float = 120.0) -> dict[str, float]:
+    """The device as a game uses it: frame sets in through ``bodypad.open``, results out.
+
+    ``fps``: sustained throughput, from a source that offers frame sets as
+    fast as the pad takes them (lock-step, so none is dropped and every
+    counted set's results reached ``poll()``). ``ms_median``: processing time
+    per set. ``latency_ms_median``: arrival → results available, from a live
+    source paced at the camera rate (``world.fps``), stale sets dropped as
+    for real cameras. The first ``skip`` sets (the empty scene the background
+    model learns from) are delivered but not counted.
+    """
+    done = [d for d in _through_pad(world, frames, voxel_m=voxel_m, live=False, rate_fps=world.fps,
+                                    seconds_cap=seconds_cap) if d[0] >= skip]
+    out: dict[str, float] = {"fps": 0.0, "ms_median": float("nan"), "latency_ms_median": float("nan"),
+                             "frames": len(done)}
+    if len(done) >= 3:
+        out["fps"] = float((len(done) - 1) / max(done[-1][2] - done[0][2], 1e-9))
+        out["ms_median"] = float(np.median([d[3] for d in done]))
+    if latency_frames <= 0:
+        return out
+    paced = [d for d in _through_pad(world, frames[: skip + latency_frames], voxel_m=voxel_m, live=True,
+                                     rate_fps=world.fps, seconds_cap=seconds_cap) if d[0] >= skip]
+    if paced:
+        out["latency_ms_median"] = float(np.median([(d[2] - d[1]) * 1e3 for d in paced]))
+        out["latency_frames"] = len(paced)
+    return out
+
+
+def stages(world: Any, frames: list, *, voxel_m: float, skip: int) -> dict[str, float]:
+    """Median ms per stage, lock-step through the plain :class:`Pipeline`."""
+    from bodypad.capture.backend import FrameSet
+    from bodypad.models.config import PadConfig
+    from bodypad.models.grid import VoxelGridSpec
+    from bodypad.pipeline.interpret import make_interpreter
+    from bodypad.pipeline.run import Pipeline
+    from bodypad.plugins import make_plugin_manager
+
+    lo, hi = world.play_volume
+    cfg = PadConfig.model_validate({"carve": {"voxel_m": voxel_m}})
+    reg = make_plugin_manager()
+    pipe = Pipeline(world.rig, cfg, reg, grid=VoxelGridSpec(lo=tuple(lo), hi=tuple(hi), voxel_m=voxel_m),
+                    interpreter=make_interpreter(config=cfg, registry=reg))
+    times: list[dict[str, float]] = []
+    for i, imgs in enumerate(frames):
+        res = pipe.process(FrameSet(index=i, t=i / world.fps, images=tuple(imgs)))
+        if i >= skip:
+            times.append(res.timings_ms)
+    return {k: float(np.median([t[k] for t in times])) for k in times[0]}
+
+
 def run_bench(*, frames: int = 200, quick: bool = False) -> dict[str, Any]:
+    """Run every measurement that the existing stages allow; see the module docstring for keys."""
+    from bodypad.synthetic import render_rate
+
     out: dict[str, Any] = {"machine": machine()}
+    n = 40 if quick else frames
+    out["render_fps"] = float(render_rate(10 if quick else 50))
+    out["memory"] = {"rss_mb_start": rss_mb()}
+
+    world, imgs = render_frames(n)
+    skip = int(round(2.0 * world.fps))  # the empty start
+    out["frames"] = len(imgs) - skip
+    out["stages_ms_20mm"] = stages(world, imgs, voxel_m=0.02, skip=skip)
+
+    try:
+        from bodypad.harness.carve_metrics import bench_carve
+
+        masks = [world.truth(i).player_masks for i in range(skip, len(imgs))]
+        out["carve_20mm"] = bench_carve(0.02, masks, world.cameras, naive_frames=3 if quick else 10)
+        if not quick:
+            out["carve_10mm"] = bench_carve(0.01, masks, world.cameras, naive_frames=0)
+    except ImportError as exc:
+        log.info("bench: carve metrics not available: %s", exc)
+
+    gc.collect()
+    out["e2e_20mm"] = e2e(world, imgs, voxel_m=0.02, skip=skip, latency_frames=20 if quick else 100)
+    out["memory"]["rss_mb_20mm"] = rss_mb()
+    if not quick:
+        out["e2e_10mm"] = e2e(world, imgs, voxel_m=0.01, skip=skip)
+        out["memory"]["rss_mb_10mm"] = rss_mb()
+        cams: dict[str, float] = {}
+        for c in (2, 4, 8):
+            w, im = (world, imgs) if c == 4 else render_frames(min(n, 100), cameras=c)
+            cams[str(c)] = e2e(w, im, voxel_m=0.02, skip=skip, latency_frames=0)["fps"]
+            del im
+            gc.collect()
+        out["cameras_fps_20mm"] = cams
     return out
 
 
