@@ -143,17 +143,24 @@ def test_one_source_per_rig_camera():
 
 
 def test_reader_close_joins_a_blocked_read():
-    release = threading.Event()
+    release, reading = threading.Event(), threading.Event()
+    changes = []
 
     class Blocking(FakeCamera):
         def read(self):
+            reading.set()
             release.wait(0.3)  # like a driver blocking until its read timeout
             return None
 
-    r = CameraReader(0, "x", lambda: Blocking(0), on_frame=lambda f: None, config=CaptureConfig(reconnect_s=0.01))
+    r = CameraReader(0, "x", lambda: Blocking(0), on_frame=lambda f: None,
+                     on_change=lambda *c: changes.append(c), config=CaptureConfig(reconnect_s=0.01))
     with r:
-        until(lambda: r.connected or r.reconnects > 0, "open")
+        until(reading.is_set, "a blocked read")
+        until(lambda: changes, "a state change")
     assert not r.alive
+    # it opened but never delivered: not "connected", reported lost once with why
+    assert changes == [(False, "opened, but no frame came: no frame (stream ended or timed out)")]
+    assert not r.connected
 
 
 def test_open_videocapture_reports_what_was_granted(tmp_path, caplog):

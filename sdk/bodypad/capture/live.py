@@ -171,7 +171,9 @@ class CameraReader:
     :param open_fn: opens the camera; raises when it cannot (any exception = not connected).
     :param on_frame: called on the capture thread with every :class:`TimedFrame`.
     :param on_change: called on the capture thread with ``(connected: bool, reason: str)``
-        at each transition (and once for an initial failure to open).
+        at each transition: connected at the first frame after an open (a camera
+        that opens but delivers nothing is not connected), lost when frames stop
+        or the first open fails. A camera that keeps failing is reported once.
     """
 
     def __init__(self, index: int, name: str, open_fn: OpenFn, *, on_frame: Callable[[TimedFrame], None],
@@ -211,12 +213,8 @@ class CameraReader:
                 self._stop.wait(backoff)
                 backoff = min(backoff * 2, 8 * self.config.reconnect_s)
                 continue
-            if told_lost or self.frames:
-                self.reconnects += 1
             self.granted = dict(getattr(grabber, "granted", {}) or {})
-            self.connected, told_lost, self.error = True, False, ""
-            backoff = self.config.reconnect_s
-            self._on_change(True, "")
+            got_frame = False
             reason = "stopped"
             try:
                 while not self._stop.is_set():
@@ -224,7 +222,15 @@ class CameraReader:
                     if img is None:
                         reason = "no frame (stream ended or timed out)"
                         break
-                    self._on_frame(TimedFrame(camera=self.index, seq=seq, t=self._clock(), image=img))
+                    t = self._clock()
+                    if not got_frame:  # connected means frames flow, not merely "it opened"
+                        got_frame = True
+                        if told_lost or self.frames:
+                            self.reconnects += 1
+                        self.connected, told_lost, self.error = True, False, ""
+                        backoff = self.config.reconnect_s
+                        self._on_change(True, "")
+                    self._on_frame(TimedFrame(camera=self.index, seq=seq, t=t, image=img))
                     seq += 1
                     self.frames += 1
             except Exception as exc:  # noqa: BLE001 - a failing camera is lost, not fatal
@@ -235,12 +241,18 @@ class CameraReader:
                 except Exception:  # noqa: BLE001
                     log.debug("closing camera %s failed", self.name, exc_info=True)
             self.connected = False
-            if not self._stop.is_set():
+            if self._stop.is_set():
+                break
+            if got_frame:
                 self.error = reason
-                told_lost = True
                 log.warning("camera %s lost: %s", self.name, reason)
-                self._on_change(False, reason)
-                self._stop.wait(backoff)
+            else:
+                self.error = f"opened, but no frame came: {reason}"
+                backoff = min(backoff * 2, 8 * self.config.reconnect_s)
+            if not told_lost:
+                told_lost = True
+                self._on_change(False, self.error)
+            self._stop.wait(backoff)
 
     def close(self, timeout: float | None = None) -> None:
         """Stop and join the capture thread (a blocked read ends within the read timeout). Idempotent."""
