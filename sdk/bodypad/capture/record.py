@@ -133,8 +133,8 @@ class SessionWriter:
     the partial folder (and a crash leaves it as ``.<name>.partial``).
     """
 
-    max_pending = 250
-    """Sets missing a camera held back (in memory) until a complete set follows; beyond this they are written."""
+    max_pending = 30
+    """Sets missing a camera held back (in memory: ~1 s, ~110 MB at 4×640×480) until a complete set follows."""
 
     def __init__(self, path: str | Path, rig: Rig, *, fps: float = 25.0, codec: str = "ffv1",
                  sync_tolerance_s: float = 0.02, source: str = "", overwrite: bool = False) -> None:
