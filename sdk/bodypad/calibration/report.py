@@ -60,7 +60,8 @@ def extrinsics_text(result: ExtrinsicsResult, *, sources: Sequence[Sequence[str]
 
 def reprojection_picture(images: Sequence[np.ndarray | None], detected: Sequence[np.ndarray],
                          reprojected: Sequence[np.ndarray], *, title: str = "", info: Sequence[str] = (),
-                         gain: float = 40.0, tile_height: int = 420) -> np.ndarray:
+                         gain: float = 40.0, tile_height: int = 420,
+                         axes: Sequence[np.ndarray | None] | None = None) -> np.ndarray:
     """One picture per camera: a tile per view plus a residual plot → (H, W, 3) BGR uint8.
 
     ``images[k]`` (H, W[, 3]) uint8 (or None: a blank tile) is view ``k``, with
@@ -68,8 +69,12 @@ def reprojection_picture(images: Sequence[np.ndarray | None], detected: Sequence
     corners (green circles), reprojections (red crosses) and each error as a
     yellow line ``gain`` times as long; the residual plot shows every corner's
     error vector (reprojected − detected) in pixels, rings at 0.25, 0.5, 1 px.
+    ``axes[k]``, if given, is (4, 2) pixels of the world origin and the tips of
+    its x, y, z axes, drawn as red, green and blue arrows on tile ``k``.
     """
-    tiles = [_tile(im, det, rep, gain, tile_height) for im, det, rep in zip(images, detected, reprojected)]
+    axes = list(axes) if axes is not None else [None] * len(images)
+    tiles = [_tile(im, det, rep, gain, tile_height, ax)
+             for im, det, rep, ax in zip(images, detected, reprojected, axes)]
     panel = _residual_panel([r - d for d, r in zip(detected, reprojected)], tile_height)
     tiles.append(panel)
     per_row = max(1, min(len(tiles), int(np.ceil(np.sqrt(len(tiles) * 2.0)))))
@@ -92,7 +97,8 @@ def _pad_width(img: np.ndarray, w: int) -> np.ndarray:
     return np.hstack([img, np.full((img.shape[0], w - img.shape[1], 3), 255, np.uint8)])
 
 
-def _tile(image: np.ndarray | None, det: np.ndarray, rep: np.ndarray, gain: float, th: int) -> np.ndarray:
+def _tile(image: np.ndarray | None, det: np.ndarray, rep: np.ndarray, gain: float, th: int,
+          axes: np.ndarray | None = None) -> np.ndarray:
     if image is None:
         return np.full((th, th * 3 // 4, 3), 40, np.uint8)
     img = image if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
@@ -105,6 +111,11 @@ def _tile(image: np.ndarray | None, det: np.ndarray, rep: np.ndarray, gain: floa
         cv2.line(img, _pt(p), _pt(p + (q - p) * gain), (0, 230, 255), 1, cv2.LINE_AA)
         cv2.circle(img, _pt(p), 4, (60, 220, 60), 1, cv2.LINE_AA)
         cv2.drawMarker(img, _pt(q), (60, 60, 255), cv2.MARKER_CROSS, 6, 1, cv2.LINE_AA)
+    if axes is not None and np.all(np.isfinite(axes)):
+        o = np.asarray(axes[0]) * s
+        for tip, colour, label in zip(np.asarray(axes[1:]) * s, ((40, 40, 255), (40, 200, 40), (255, 120, 40)), "xyz"):
+            cv2.arrowedLine(img, _pt(o), _pt(tip), colour, 2, cv2.LINE_AA, tipLength=0.15)
+            cv2.putText(img, label, _pt(tip + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv2.LINE_AA)
     return img
 
 
@@ -157,8 +168,12 @@ def write_intrinsics_report(result: IntrinsicsResult, images: Sequence[np.ndarra
 
 
 def write_extrinsics_report(result: ExtrinsicsResult, images: Sequence[Sequence[np.ndarray | None]],
-                            directory: Path, *, sources: Sequence[Sequence[str]] | None = None) -> list[Path]:
-    """Write ``extrinsics.txt`` and ``<name>-extrinsics.png`` per camera; ``images[c][v]`` is camera c's view v."""
+                            directory: Path, *, sources: Sequence[Sequence[str]] | None = None,
+                            axis_m: float = 0.5) -> list[Path]:
+    """Write ``extrinsics.txt`` and ``<name>-extrinsics.png`` per camera; ``images[c][v]`` is camera c's view v.
+
+    The pictures show the world axes (``axis_m`` metres long) from the origin.
+    """
     from bodypad.camera import Camera
 
     directory.mkdir(parents=True, exist_ok=True)
@@ -169,11 +184,16 @@ def write_extrinsics_report(result: ExtrinsicsResult, images: Sequence[Sequence[
         keys = sorted(k for k in result.errors if k[1] == c)
         if not keys:
             continue
-        centre = Camera.from_spec(spec).centre
+        cam = Camera.from_spec(spec)
+        centre = cam.centre
+        axes_px = cam.project(np.array([[0, 0, 0], [axis_m, 0, 0], [0, axis_m, 0], [0, 0, axis_m]], float))
+        n = len(keys)
         pic = reprojection_picture(
             [images[c][v] for v, _ in keys], [result.detected[k] for k in keys], [result.reprojected[k] for k in keys],
-            title=f"{spec.name}: extrinsics, {len(keys)} views, RMS {result.rms_px[spec.name]:.3f} px",
-            info=[f"camera at ({centre[0]:+.3f}, {centre[1]:+.3f}, {centre[2]:+.3f}) m, world = floor board (z up)"])
+            title=f"{spec.name}: extrinsics, {n} view{'s' if n != 1 else ''}, RMS {result.rms_px[spec.name]:.3f} px",
+            info=[f"camera at ({centre[0]:+.3f}, {centre[1]:+.3f}, {centre[2]:+.3f}) m; world = floor board, "
+                  f"arrows: x red, y green, z blue, {axis_m:g} m"],
+            axes=[axes_px] * n)
         p = directory / f"{spec.name}-extrinsics.png"
         cv2.imwrite(str(p), pic)
         out.append(p)
