@@ -134,7 +134,8 @@ def test_missing_camera_sets_are_carved_or_dropped_per_config():
                 with pytest.raises(TimeoutError):
                     backend.read(timeout=0.3)
                 until(lambda: backend.status()["a"]["drops_by_reason"]["incomplete"] > 0, "incomplete drops")
-                until(lambda: any(e.type == "frames_dropped" for e in backend.pop_events()), "frames_dropped event")
+                until(lambda: any(e.type == "frames_dropped" and e.reason == "incomplete" for e in backend.pop_events()),
+                      "frames_dropped event")
 
 
 def test_one_source_per_rig_camera():

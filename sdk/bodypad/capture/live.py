@@ -40,7 +40,7 @@ from typing import Any, Callable, Protocol, Sequence
 import numpy as np
 
 from bodypad.capture.backend import Backend, FrameSet
-from bodypad.capture.sync import SyncedSet, Synchronizer, TimedFrame
+from bodypad.capture.sync import DROP_REASONS, SyncedSet, Synchronizer, TimedFrame
 from bodypad.errors import SourceError
 from bodypad.models.base import validate_model
 from bodypad.models.camera import CameraSpec, Rig
@@ -320,7 +320,7 @@ class LiveBackend(Backend):
         self._cond = threading.Condition()
         self._ready: collections.deque[SyncedSet] = collections.deque()
         self._events: list = []
-        self._reported_drops = 0
+        self._reported_drops: dict[str, int] = {}
         self._stale = 0
         self._delivered = 0
         self._closed = False
@@ -391,14 +391,23 @@ class LiveBackend(Backend):
         return FrameSet(index=index, t=s.t, images=images, arrival=arrival, meta=meta)
 
     def pop_events(self) -> list:
-        """Camera connected/lost and frames-dropped events since the last call, oldest first."""
+        """Camera connected/lost and frames-dropped events since the last call, oldest first.
+
+        One ``frames_dropped`` event per reason with new drops: ``late``,
+        ``out_of_order``, ``duplicate``, ``overflow``, ``incomplete`` (camera
+        frames, see :mod:`bodypad.capture.sync`) and ``stale`` (whole sets
+        pushed out of the ready queue because nobody read them).
+        """
         with self._cond:
             out, self._events = self._events, []
-            drops = sum(sum(st.drops.values()) for st in self._sync.stats) + self._sync.sets_dropped + self._stale
-            new = drops - self._reported_drops
-            self._reported_drops = drops
-        if new > 0:
-            out.append(FramesDroppedEvent(t=self._now(), count=new, reason="sync"))
+            totals = {r: sum(st.drops[r] for st in self._sync.stats) for r in DROP_REASONS}
+            totals["stale"] = self._stale
+            now = self._now()
+            for reason, total in totals.items():
+                new = total - self._reported_drops.get(reason, 0)
+                if new > 0:
+                    out.append(FramesDroppedEvent(t=now, count=new, reason=reason))
+            self._reported_drops = totals
         return out
 
     def status(self) -> dict[str, dict]:
