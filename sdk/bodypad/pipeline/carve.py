@@ -44,6 +44,7 @@ from bodypad.errors import BodypadInputError
 from bodypad.models.camera import Rig
 from bodypad.models.config.carve import CarveConfig
 from bodypad.models.grid import VoxelGridSpec
+from bodypad.pipeline.carve_choice import PathChooser
 from bodypad.pipeline.carve_lut import LEVELS, CarveLUT, build_lut, project_pixels
 from bodypad.pipeline.types import Hull
 
@@ -66,31 +67,6 @@ class CarveStats:
     incremental_frames: int = 0
     full_frames: int = 0
     resets: int = 0
-
-
-class _CostModel:
-    """Predicts each path's time from measured times (EMA of ms per unit of work).
-
-    Work units: incremental = voxel vote updates + hull size; full = candidate
-    voxels of the last full run + hull size. The path predicted faster runs;
-    a path not measured for ``refresh`` frames runs once to refresh its rate.
-    """
-
-    def __init__(self, *, alpha: float = 0.2, refresh: int = 50) -> None:
-        self.rate: dict[str, float | None] = {"incremental": None, "full": None}
-        self.last_run = {"incremental": -10**9, "full": -10**9}
-        self.alpha = alpha
-        self.refresh = refresh
-
-    def predict(self, path: str, work: float) -> float | None:
-        r = self.rate[path]
-        return None if r is None else r * work
-
-    def observe(self, path: str, ms: float, work: float, frame: int) -> None:
-        r = ms / max(work, 1.0)
-        old = self.rate[path]
-        self.rate[path] = r if old is None else (1 - self.alpha) * old + self.alpha * r
-        self.last_run[path] = frame
 
 
 class Carver:
@@ -123,12 +99,15 @@ class Carver:
         self._active: tuple[bool, ...] | None = None
         self._sync = [np.zeros((t.height, t.width), np.uint8) for t in self.lut.tables]
         self._hull_ids = np.zeros(0, np.int64)
-        self._flat = [np.zeros(t.width * t.height + 1, np.uint8) for t in self.lut.tables]
-        self._cost = _CostModel()
-        self._last_candidates = 0
+        self._stack = np.zeros(self.lut.sentinel + 1, np.uint8)  # all cameras' masks, flat, + background
+        self._integ = np.zeros(self.lut.integral_size, np.int32)  # all cameras' integral images, flat
+        self._xor = [np.zeros((t.height, t.width), np.uint8) for t in self.lut.tables]
+        self._chooser = PathChooser()
+        self._last_voted = 0
+        self._mean_list = sum(len(t.voxels) for t in self.lut.tables) / max(1, self.lut.sentinel)
         self.stats = CarveStats(lut_build_s=self.lut.build_s, lut_mb=self.lut.mb)
         self.stats.state_mb = (self._count.nbytes + self._thr.nbytes + sum(s.nbytes for s in self._sync)
-                               + sum(f.nbytes for f in self._flat)) / 1e6
+                               + self._stack.nbytes + self._integ.nbytes) / 1e6
 
     # ------------------------------------------------------------------ public
     def carve(self, masks: list[np.ndarray | None], *, path: str | None = None) -> Hull:
@@ -146,21 +125,25 @@ class Carver:
             self._record("none", 0.0, 0)
             return self._hull(np.zeros(0, np.int64), np.zeros(0, np.uint8), 0)
         t0 = time.perf_counter()
-        changes = self._changes(ms) if choice != "full" else None
+        changed = self._xor_sync(ms) if choice != "full" else 0
         if choice == "auto":
-            choice = self._choose(changes)
+            choice = self._chooser.choose(frame=self.stats.frames, changed_pixels=changed,
+                                          hull_size=len(self._hull_ids), full_voted=self._last_voted,
+                                          mean_list=self._mean_list)
+        updates = 0
         if choice == "incremental":
-            work = self._incremental(ms, changes) + len(self._hull_ids)
+            updates = self._incremental(ms, self._changes(ms))
             ids = self._hull_ids
             views = (self._count[ids] + self._thr[ids]).astype(np.uint8)
+            work = updates + len(ids)
         elif choice == "full":
-            ids, views, cand = self._full(ms)
-            self._last_candidates = cand
-            work = cand + len(ids)
+            ids, views, voted = self._full(ms)
+            self._last_voted = voted
+            work = voted + len(ids)
         else:
             raise BodypadInputError("unknown carving path", field="path", expected="auto|incremental|full", got=str(choice))
         dt = (time.perf_counter() - t0) * 1e3
-        self._cost.observe(choice, dt, work, self.stats.frames)
+        self._chooser.observe(choice, dt, work, self.stats.frames, changed_pixels=changed, updates=updates)
         self._record(choice, dt, work)
         return self._hull(ids, views, sum(active))
 
@@ -202,15 +185,17 @@ class Carver:
         """A new set of cameras: recompute each voxel's threshold and restart from empty masks."""
         k, mv = self.config.tolerance, self.config.min_views
         seen = np.zeros(self.lut.n_ids, np.int16)
-        for a, t in zip(active, self.lut.tables):
+        for c, a in enumerate(active):
             if a:
-                seen += t.pix != t.sentinel
+                seen += self.lut.pix[c] != self.lut.sentinel
         np.maximum(seen - k, mv, out=seen)
         self._thr[:] = np.minimum(seen, 127)
         self._thr_min = {lv: self._thr.reshape(-1, 1 << (3 * lv)).min(axis=1) for lv in LEVELS}
         np.negative(self._thr, out=self._count)
         for s in self._sync:
             s[:] = 0
+        self._stack[:] = 0  # absent cameras keep empty images: no votes, no rectangle hits
+        self._integ[:] = 0
         self._hull_ids = np.zeros(0, np.int64)
         self._active = active
         self.stats.resets += 1
@@ -218,14 +203,23 @@ class Carver:
             log.warning("only %d camera(s) active, fewer than min_views=%d: the hull stays empty", sum(active), mv)
 
     # ------------------------------------------------------------ path choice
+    def _xor_sync(self, ms: list[np.ndarray | None]) -> int:
+        """XOR each mask with the one the counts reflect (kept in ``_xor``) → number of changed pixels."""
+        n = 0
+        for m, s, x in zip(ms, self._sync, self._xor):
+            if m is not None:
+                cv2.bitwise_xor(m, s, dst=x)
+                n += cv2.countNonZero(x)
+        return n
+
     def _changes(self, ms: list[np.ndarray | None]) -> list[tuple[np.ndarray, np.ndarray] | None]:
-        """Per camera: flat pixels that turned on and off since the masks the counts reflect."""
+        """Per camera, from ``_xor``: flat pixels that turned on and that turned off."""
         out: list[tuple[np.ndarray, np.ndarray] | None] = []
-        for m, s, t in zip(ms, self._sync, self.lut.tables):
+        for m, x, t in zip(ms, self._xor, self.lut.tables):
             if m is None:
                 out.append(None)
                 continue
-            pts = cv2.findNonZero(cv2.bitwise_xor(m, s))
+            pts = cv2.findNonZero(x)
             if pts is None:
                 out.append((np.zeros(0, np.int64), np.zeros(0, np.int64)))
                 continue
@@ -234,28 +228,6 @@ class Carver:
             on = m.reshape(-1)[p].view(np.bool_)
             out.append((p[on], p[~on]))
         return out
-
-    def _incremental_work(self, changes: list) -> int:
-        work = 0
-        for ch, t in zip(changes, self.lut.tables):
-            if ch is not None:
-                for p in ch:
-                    work += int((t.indptr[p + 1] - t.indptr[p]).sum())
-        return work
-
-    def _choose(self, changes: list) -> str:
-        frame = self.stats.frames
-        inc = self._cost.predict("incremental", self._incremental_work(changes) + len(self._hull_ids))
-        full = self._cost.predict("full", self._last_candidates + len(self._hull_ids))
-        if full is None:
-            return "full"
-        if inc is None:
-            return "incremental"
-        best, other = ("incremental", "full") if inc <= full else ("full", "incremental")
-        pred = {"incremental": inc, "full": full}
-        if frame - self._cost.last_run[other] > self._cost.refresh and pred[other] < 3 * pred[best]:
-            return other
-        return best
 
     # ----------------------------------------------------------------- paths
     def _incremental(self, ms: list[np.ndarray | None], changes: list) -> int:
@@ -294,48 +266,45 @@ class Carver:
         """Recompute from the masks alone → (sorted hull ids, votes (uint8), voxels voted exactly).
 
         Coarse-to-fine over the levels in ``LEVELS`` (8³ then 4³ cells), then
-        voxels. At every level the cameras are taken one after the other and
-        a cell or voxel is dropped as soon as its votes so far plus the
-        cameras still to come cannot reach its (minimum) threshold — an upper
-        bound, so nothing of the hull is ever dropped.
+        voxels: a cell survives if the cameras with a foreground pixel in its
+        rectangle could reach its smallest voxel threshold — an upper bound
+        of every voxel's votes, so nothing of the hull is ever dropped.
+        Absent cameras' images stay empty (see :meth:`_set_active`).
         """
-        act = [(c, t) for c, (m, t) in enumerate(zip(ms, self.lut.tables)) if m is not None]
-        integ = [cv2.integral(ms[c]).reshape(-1) for c, _ in act]
-        cells: np.ndarray | None = None
-        prev = 0
-        for lv in sorted(LEVELS, reverse=True):
-            if cells is None:
-                cand = None
-                thr = self._thr_min[lv]
-            else:
-                g = 1 << (3 * (prev - lv))
-                cand = ((cells[:, None] << (3 * (prev - lv))) + np.arange(g, dtype=np.int32)).reshape(-1)
-                thr = self._thr_min[lv][cand]
-            ub = np.zeros(len(thr), np.int8)
-            for i, (c, t) in enumerate(act):
-                r = t.rects[lv] if cand is None else tuple(a[cand] for a in t.rects[lv])
-                ub += _rect_any(integ[i], t.width + 1, *r)
-                alive = ub >= thr - (len(act) - 1 - i)
-                if cand is None:
-                    cand = np.flatnonzero(alive).astype(np.int32)
-                else:
-                    cand = cand[alive]
-                ub, thr = ub[alive], thr[alive]
-            cells = cand
+        lut = self.lut
+        for m, t in zip(ms, lut.tables):
+            if m is not None:
+                hw = t.width * t.height
+                np.copyto(self._stack[t.offset:t.offset + hw], m.reshape(-1))
+                n_int = (t.width + 1) * (t.height + 1)
+                cv2.integral(m, sum=self._integ[t.integral_offset:t.integral_offset + n_int]
+                             .reshape(t.height + 1, t.width + 1))
+        integ = self._integ
+        act = [c for c, m in enumerate(ms) if m is not None]
+        levels = sorted(LEVELS, reverse=True)
+        top = levels[0]
+        cor_top = lut.corners[top]
+        cells, _ = _cull(act, self._thr_min[top], None, lambda c, sel: _rect_hits(
+            integ, cor_top[:, c] if sel is None else cor_top[:, c].take(sel, axis=1)))
+        prev = top
+        for lv in levels[1:]:  # children of the surviving cells, as (K, g) blocks
+            g = 1 << (3 * (prev - lv))
+            thr = self._thr_min[lv].reshape(-1, g).take(cells, axis=0)
+            hits = np.zeros(thr.shape, np.int8)
+            for c in act:
+                hits += _rect_hits(integ, lut.corners[lv][:, c].reshape(4, -1, g).take(cells, axis=1))
+            pos = np.flatnonzero(hits >= thr)
+            cells = cells[pos // g] * g + (pos % g).astype(np.int32)
             prev = lv
-        assert cells is not None
         g = 1 << (3 * prev)
-        ids = ((cells.astype(np.int64)[:, None] << (3 * prev)) + np.arange(g)).reshape(-1)
-        n_voted = len(ids)
-        thr = self._thr[ids]
-        votes = np.zeros(len(ids), np.int8)
-        for i, (c, t) in enumerate(act):
-            flat = self._flat[c]
-            flat[:-1] = ms[c].reshape(-1)
-            votes += flat[t.pix[ids]].view(np.int8)
-            alive = votes >= thr - (len(act) - 1 - i)
-            ids, votes, thr = ids[alive], votes[alive], thr[alive]
-        return ids, votes.view(np.uint8), n_voted
+        n_voted = len(cells) * g
+        thr = self._thr.reshape(-1, g).take(cells, axis=0)
+        votes = np.zeros(thr.shape, np.int8)
+        for c in act:
+            votes += self._stack.take(lut.pix[c].reshape(-1, g).take(cells, axis=0)).view(np.int8)
+        pos = np.flatnonzero(votes >= thr)
+        ids = (cells[pos // g].astype(np.int64) * g) + (pos % g)
+        return ids, votes.reshape(-1)[pos].view(np.uint8), n_voted
 
     # ---------------------------------------------------------------- output
     def _hull(self, ids: np.ndarray, views: np.ndarray, n_views: int) -> Hull:
@@ -367,18 +336,32 @@ def _expand(indptr: np.ndarray, voxels: np.ndarray, p: np.ndarray) -> np.ndarray
     return voxels[offs]
 
 
-def _rect_any(integral: np.ndarray, w1: int, u0: np.ndarray, v0: np.ndarray, u1: np.ndarray,
-              v1: np.ndarray) -> np.ndarray:
-    """Inclusive rectangles (K,) int16 each → (K,) int8, 1 if the mask has a foreground pixel inside.
-
-    ``integral`` is the flattened (H + 1, W + 1) integral image of the mask, ``w1 = W + 1``.
-    """
-    a0 = u0.astype(np.int32)
-    a1 = u1.astype(np.int32) + 1
-    b0 = v0.astype(np.int32) * w1
-    b1 = (v1.astype(np.int32) + 1) * w1
-    s = integral[b1 + a1] - integral[b0 + a1] - integral[b1 + a0] + integral[b0 + a0]
+def _rect_hits(integral: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """(4, ...) int32 integral-image corners → (...) int8, 1 where the rectangle holds a foreground pixel."""
+    s = integral.take(corners[0]) - integral.take(corners[1]) - integral.take(corners[2]) + integral.take(corners[3])
     return (s > 0).view(np.int8)
+
+
+def _cull(cameras: list[int], thr: np.ndarray, sel: np.ndarray | None, vote) -> tuple[np.ndarray, np.ndarray]:
+    """Vote camera by camera, dropping items that can no longer reach ``thr``.
+
+    ``sel`` (K,) ids of the items (None = all ``len(thr)`` of them, in order);
+    ``vote(c, sel)`` → (K,) int8 0/1 votes of camera ``c`` for items ``sel``.
+    An item is dropped as soon as its votes so far plus the cameras still to
+    come fall below its threshold, so the survivors are exactly the items
+    with votes ≥ thr. Returns (surviving ids, their votes int8).
+    """
+    votes = np.zeros(len(thr), np.int8)
+    left = len(cameras)
+    for c in cameras:
+        left -= 1
+        votes += vote(c, sel)
+        alive = np.flatnonzero(votes >= thr - left)
+        sel = alive.astype(np.int32) if sel is None else sel.take(alive)
+        votes, thr = votes.take(alive), thr.take(alive)
+    if sel is None:
+        sel = np.arange(len(thr), dtype=np.int32)
+    return sel, votes
 
 
 def brute_force_hull(cameras: CameraGroup, grid: VoxelGridSpec, masks: list[np.ndarray | None], *,

@@ -10,18 +10,24 @@ ids (a level-ℓ cell is ``id >> 3ℓ``), which is what the coarse-to-fine path
 walks. Padding voxels lie outside the grid and are seen by no camera.
 :func:`ids_to_ijk` turns internal ids back into the grid's (i, j, k).
 
-Tables per camera
------------------
-- ``pix`` (N,) uint32: flat pixel ``v * W + u`` of the voxel centre, rounded
-  to the nearest pixel (``floor(x + 0.5)``), lens distortion included
+Tables
+------
+- ``pix`` (C, N) uint32: where each voxel centre falls in camera ``c``, as an
+  index into the concatenation of all cameras' flattened images
+  (``offset[c] + v * W + u``), rounded to the nearest pixel
+  (``floor(x + 0.5)``), lens distortion included
   (:meth:`bodypad.camera.Camera.project`). A voxel outside the image or
-  behind the camera gets the sentinel ``W * H``: that camera does not see it
-  and abstains (docs/carving.md).
-- ``indptr`` (W·H + 1,) int32 and ``voxels`` (n_seen,) uint32: the paper's
-  per-pixel voxel lists in CSR form, ids ascending within a pixel.
-- ``rects[ℓ]`` four (N >> 3ℓ,) int16 arrays ``(u0, v0, u1, v1)``: the
-  inclusive pixel rectangle holding the seen voxel centres of each level-ℓ
-  cell (``(0, 0, -1, -1)`` when the camera sees none of them).
+  behind the camera gets ``sentinel`` (one past the last pixel, always
+  background): that camera does not see it and abstains (docs/carving.md).
+- per camera, ``indptr`` (W·H + 1,) int32 and ``voxels`` (n_seen,) uint32:
+  the paper's per-pixel voxel lists in CSR form, ids ascending in a pixel.
+- ``corners[ℓ]`` (4, C, N >> 3ℓ) int32: for every level-ℓ cell the four
+  corners, in the concatenation of the cameras' flattened integral images
+  ((H + 1) × (W + 1) each), of the inclusive pixel rectangle holding the
+  cell's seen voxel centres, ordered so that the rectangle's pixel sum is
+  ``I[0] - I[1] - I[2] + I[3]`` (all four equal, sum 0, when the camera
+  sees none of the cell).
+- ``packed`` (N,) uint32: each id's (i, j, k), 10 bits an axis.
 """
 
 from __future__ import annotations
@@ -37,7 +43,7 @@ from bodypad.errors import ResourceLimitError
 from bodypad.models.grid import VoxelGridSpec
 
 __all__ = ["BLOCK", "LEVELS", "CameraTable", "CarveLUT", "build_lut", "estimate_lut_mb", "ids_to_ijk",
-           "project_pixels"]
+           "project_pixels", "padded_blocks"]
 
 log = logging.getLogger(__name__)
 
@@ -102,40 +108,44 @@ def project_pixels(cam: Camera, centres: np.ndarray) -> np.ndarray:
 
 @dataclass
 class CameraTable:
-    """One camera's tables (see the module docstring)."""
+    """One camera's per-pixel voxel lists and where it sits in the concatenated image buffers."""
 
     width: int
     height: int
-    pix: np.ndarray
+    offset: int  # first pixel of this camera in the concatenated images
+    integral_offset: int  # first element of its (H + 1) × (W + 1) integral image
     indptr: np.ndarray
     voxels: np.ndarray
-    rects: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]
-
-    @property
-    def sentinel(self) -> int:
-        return self.width * self.height
 
     @property
     def nbytes(self) -> int:
-        return (self.pix.nbytes + self.indptr.nbytes + self.voxels.nbytes
-                + sum(a.nbytes for r in self.rects.values() for a in r))
+        return self.indptr.nbytes + self.voxels.nbytes
 
 
 @dataclass
 class CarveLUT:
-    """All cameras' tables for one grid; ``build_s`` and ``nbytes`` are reported."""
+    """All cameras' tables for one grid (see the module docstring); ``build_s`` and ``mb`` are reported."""
 
     grid: VoxelGridSpec
     blocks: tuple[int, int, int]
     n_ids: int
+    pix: np.ndarray
+    sentinel: int
+    integral_size: int
     tables: list[CameraTable]
+    corners: dict[int, np.ndarray]
+    packed: np.ndarray | None
     build_s: float
-    packed: np.ndarray | None = None
     extra: dict[str, float] = field(default_factory=dict)
 
     @property
     def nbytes(self) -> int:
-        return sum(t.nbytes for t in self.tables) + (0 if self.packed is None else self.packed.nbytes)
+        return (self.pix.nbytes + sum(t.nbytes for t in self.tables) + sum(c.nbytes for c in self.corners.values())
+                + (0 if self.packed is None else self.packed.nbytes))
+
+    @property
+    def mb(self) -> float:
+        return self.nbytes / 1e6
 
     def ijk_T(self, ids: np.ndarray) -> np.ndarray:
         """(M,) internal ids → (3, M) int32 grid indices (rows i, j, k)."""
@@ -156,10 +166,6 @@ class CarveLUT:
             np.take(axis, ijk_T[a], out=out[a])
         return out
 
-    @property
-    def mb(self) -> float:
-        return self.nbytes / 1e6
-
 
 def estimate_lut_mb(grid: VoxelGridSpec, sizes: list[tuple[int, int]]) -> float:
     """Upper bound of the tables' memory, MB, for cameras of ``sizes`` (width, height) — before building.
@@ -170,32 +176,29 @@ def estimate_lut_mb(grid: VoxelGridSpec, sizes: list[tuple[int, int]]) -> float:
     while it runs (projection in small chunks).
     """
     n = int(np.prod(padded_blocks(grid.shape))) * BLOCK**3
-    per_cam = [8 * n + 4 * (w * h + 1) + sum(8 * (n >> (3 * lv)) for lv in LEVELS) for w, h in sizes]
+    per_cam = [8 * n + 4 * (w * h + 1) + sum(16 * (n >> (3 * lv)) for lv in LEVELS) for w, h in sizes]
     state = 6 * n + sum(n >> (3 * lv) for lv in LEVELS)  # packed (i, j, k) uint32, count and thr int8
     return (sum(per_cam) + state) / 1e6
 
 
-def _raw_rects(u0: np.ndarray, v0: np.ndarray, u1: np.ndarray, v1: np.ndarray, group: int):
-    """Merge runs of ``group`` consecutive rectangles (unseen: u0 = v0 = 2¹⁵ − 1, u1 = v1 = −1)."""
-    return (u0.reshape(-1, group).min(axis=1), v0.reshape(-1, group).min(axis=1),
-            u1.reshape(-1, group).max(axis=1), v1.reshape(-1, group).max(axis=1))
-
-
-def _cell_rects(u: np.ndarray, v: np.ndarray, seen: np.ndarray) -> dict[int, tuple[np.ndarray, ...]]:
-    """Inclusive pixel rectangles of the seen voxels of the cells of every level in LEVELS → 4 × (cells,) int16."""
-    big = np.int16(2**15 - 1)
-    raw = (np.where(seen, u, big).astype(np.int16), np.where(seen, v, big).astype(np.int16),
-           np.where(seen, u, -1).astype(np.int16), np.where(seen, v, -1).astype(np.int16))
+def _cell_corners(u: np.ndarray, v: np.ndarray, seen: np.ndarray, w1: int, base: int) -> dict[int, np.ndarray]:
+    """Per level in LEVELS: (4, cells) int32 integral-image corners of each cell's rectangle of seen centres."""
+    big = np.int32(2**15 - 1)
+    u0, v0 = np.where(seen, u, big), np.where(seen, v, big)
+    u1, v1 = np.where(seen, u, -1), np.where(seen, v, -1)
     out = {}
     done = 0
     for lv in sorted(LEVELS):
-        raw = _raw_rects(*raw, 1 << (3 * (lv - done)))
+        g = 1 << (3 * (lv - done))
+        u0, v0 = u0.reshape(-1, g).min(axis=1), v0.reshape(-1, g).min(axis=1)
+        u1, v1 = u1.reshape(-1, g).max(axis=1), v1.reshape(-1, g).max(axis=1)
         done = lv
-        none = raw[2] < 0
-        r = tuple(a.copy() for a in raw)
-        for a, val in zip(r, (0, 0, -1, -1)):
-            a[none] = val
-        out[lv] = r
+        none = u1 < 0
+        a0, a1 = u0.astype(np.int64), u1.astype(np.int64) + 1
+        b0, b1 = v0.astype(np.int64) * w1, (v1.astype(np.int64) + 1) * w1
+        cor = np.stack([b1 + a1, b0 + a1, b1 + a0, b0 + a0]) + base
+        cor[:, none] = base
+        out[lv] = cor.astype(np.int32)
     return out
 
 
@@ -220,7 +223,13 @@ def build_lut(cameras: CameraGroup, grid: VoxelGridSpec, *, max_memory_mb: float
     blocks = padded_blocks(grid.shape)
     n = int(np.prod(blocks)) * BLOCK**3
     shape = np.asarray(grid.shape)
-    pix = [np.empty(n, np.uint32) for _ in cameras]
+    offsets = np.cumsum([0] + [w * h for w, h in sizes])
+    integral_offsets = np.cumsum([0] + [(w + 1) * (h + 1) for w, h in sizes])
+    sentinel = int(offsets[-1])
+    if sentinel >= 2**32 - 1 or integral_offsets[-1] >= 2**31:
+        raise ResourceLimitError("cameras' images too large together for the carving tables",
+                                 expected="fewer than 2³¹ pixels in all", got=f"{sentinel} pixels")
+    pix = np.empty((len(cameras), n), np.uint32)
     packed = np.zeros(n, np.uint32) if max(grid.shape) <= _AXIS_MASK + 1 else None
     for s in range(0, n, _CHUNK):
         ids = np.arange(s, min(n, s + _CHUNK), dtype=np.int64)
@@ -232,27 +241,32 @@ def build_lut(cameras: CameraGroup, grid: VoxelGridSpec, *, max_memory_mb: float
             packed[s:s + len(ids)] = q[:, 0] | (q[:, 1] << _AXIS_BITS) | (q[:, 2] << 2 * _AXIS_BITS)
         for c, cam in enumerate(cameras):
             p = project_pixels(cam, centres)
-            p[~inside] = cam.size[0] * cam.size[1]
-            pix[c][s:s + len(ids)] = p
+            w, h = cam.size
+            ok = inside & (p < w * h)
+            pix[c, s:s + len(ids)] = np.where(ok, p + offsets[c], sentinel)
     t_proj = time.perf_counter() - t0
     tables = []
+    corners: dict[int, list[np.ndarray]] = {lv: [] for lv in LEVELS}
     for c, cam in enumerate(cameras):
         w, h = cam.size
-        sentinel = w * h
         p = pix[c]
         seen = p != sentinel
-        seen_ids = np.flatnonzero(seen).astype(np.uint64)
-        key = (p[seen].astype(np.uint64) << np.uint64(32)) | seen_ids
+        local = p[seen] - np.uint32(offsets[c])
+        key = (local.astype(np.uint64) << np.uint64(32)) | np.flatnonzero(seen).astype(np.uint64)
         key.sort()
         voxels = (key & np.uint64(0xFFFFFFFF)).astype(np.uint32)
-        counts = np.bincount(p[seen], minlength=sentinel)
-        indptr = np.zeros(sentinel + 1, np.int32)
-        np.cumsum(counts, out=indptr[1:])
-        del key, counts
-        rects = _cell_rects((p % w).astype(np.int16), (p // w).astype(np.int16), seen)
-        tables.append(CameraTable(w, h, p, indptr, voxels, rects))
+        del key
+        indptr = np.zeros(w * h + 1, np.int32)
+        np.cumsum(np.bincount(local, minlength=w * h), out=indptr[1:])
+        lp = p.astype(np.int64) - int(offsets[c])
+        for lv, cor in _cell_corners((lp % w).astype(np.int32), (lp // w).astype(np.int32), seen, w + 1,
+                                     int(integral_offsets[c])).items():
+            corners[lv].append(cor)
+        del lp, local
+        tables.append(CameraTable(w, h, int(offsets[c]), int(integral_offsets[c]), indptr, voxels))
     build_s = time.perf_counter() - t0
-    lut = CarveLUT(grid, blocks, n, tables, build_s, packed, {"project_s": t_proj})
+    lut = CarveLUT(grid, blocks, n, pix, sentinel, int(integral_offsets[-1]), tables,
+                   {lv: np.stack(cs, axis=1) for lv, cs in corners.items()}, packed, build_s, {"project_s": t_proj})
     log.info("carving tables: %d voxels (%d padded ids), %d cameras, %.1f MB, built in %.2f s",
              grid.count, n, len(cameras), lut.mb, build_s)
     return lut
