@@ -46,7 +46,7 @@ from bodypad.errors import SourceError
 from bodypad.io.rigfile import adapt_rig, load_rig
 from bodypad.models.camera import Rig
 
-__all__ = ["open_recording", "RecordedBackend", "read_timestamps", "IMAGE_SUFFIXES"]
+__all__ = ["open_recording", "RecordedBackend", "read_timestamps", "group_by_timestamps", "IMAGE_SUFFIXES"]
 
 log = logging.getLogger(__name__)
 
@@ -76,6 +76,27 @@ def read_timestamps(path: Path) -> np.ndarray:
         raise SourceError("timestamps must increase", file=path, field=f"entry {k + 2}",
                           expected=f"> {ts[k]}", got=str(ts[k + 1]))
     return ts
+
+
+def group_by_timestamps(stamps: Sequence[np.ndarray], tolerance: float):
+    """Yield (t, frames) per frame set: ``frames[c]`` = camera c's frame index or None.
+
+    ``stamps[c]``: (N_c,) increasing seconds. The earliest pending frame opens
+    a window of ``tolerance`` seconds; each camera's next frame inside it
+    joins. Stops when any camera has no frame left (the shortest source).
+    """
+    nxt = [0] * len(stamps)
+    while all(k < len(t) for k, t in zip(nxt, stamps)):
+        ts = [float(t[k]) for k, t in zip(nxt, stamps)]
+        t0 = min(ts)
+        frames: list[int | None] = []
+        for c, t in enumerate(ts):
+            if t <= t0 + tolerance:
+                frames.append(nxt[c])
+                nxt[c] += 1
+            else:
+                frames.append(None)
+        yield t0, tuple(frames)
 
 
 class _Source:
@@ -225,12 +246,13 @@ class RecordedBackend(Backend):
                 if o > 0:
                     s.skip(o)
         else:
-            self._next = [0] * C
-            ends = [s.timestamps[min(s.n, len(s.timestamps)) - 1] for s in self._src]  # type: ignore[index]
+            stamps = [s.timestamps[: s.n] for s in self._src]  # type: ignore[index]
+            ends = [float(t[-1]) for t in stamps]
             if max(ends) - min(ends) > self.tolerance:
                 log.warning("sources end at different times (%s s); stopping at the shortest",
                             ", ".join(f"{e:.3f}" for e in ends))
-            self.n_frames = -1  # known only by reading
+            self._groups = list(group_by_timestamps(stamps, self.tolerance))
+            self.n_frames = len(self._groups)
         self._i = 0
         self._closed = False
 
@@ -252,6 +274,7 @@ class RecordedBackend(Backend):
         return float(rates[0])
 
     def __len__(self) -> int:
+        """Number of frame sets the recording yields (fewer if a video holds fewer frames than it claims)."""
         return max(self.n_frames, 0)
 
     def read(self, timeout: float | None = None) -> FrameSet | None:
@@ -284,29 +307,24 @@ class RecordedBackend(Backend):
                         meta={"frames": tuple(frames)})
 
     def _read_stamped(self) -> FrameSet | None:
-        nxt = self._next
-        if any(k >= s.n for k, s in zip(nxt, self._src)):
-            return None
-        ts = [s.timestamps[k] for k, s in zip(nxt, self._src)]  # type: ignore[index]
-        t0 = min(ts)
-        images: list[np.ndarray | None] = []
-        frames: list[int | None] = []
-        for c, (s, t) in enumerate(zip(self._src, ts)):
-            if t <= t0 + self.tolerance:
-                im = s.read()
-                if im is None:
-                    log.warning("%s ended early at frame %d; recording stops here", s.path, nxt[c])
-                    return None
-                images.append(im)
-                frames.append(nxt[c])
-                nxt[c] += 1
-            else:
-                images.append(None)
-                frames.append(None)
         i = self._i
+        if i >= len(self._groups):
+            return None
+        t0, frames = self._groups[i]
+        images: list[np.ndarray | None] = []
+        for s, k in zip(self._src, frames):
+            if k is None:
+                images.append(None)
+                continue
+            im = s.read()  # frames are consumed in order: k is always this source's next frame
+            if im is None:
+                log.warning("%s ended early at frame %d; recording stops here", s.path, k)
+                self._groups = self._groups[:i]
+                self.n_frames = i
+                return None
+            images.append(im)
         self._i += 1
-        return FrameSet(index=i, t=float(t0), images=tuple(images), arrival=time.perf_counter(),
-                        meta={"frames": tuple(frames)})
+        return FrameSet(index=i, t=t0, images=tuple(images), arrival=time.perf_counter(), meta={"frames": frames})
 
     def close(self) -> None:
         if not self._closed:

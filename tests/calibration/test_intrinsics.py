@@ -36,6 +36,13 @@ def test_focal_length_and_principal_point_are_recovered(scene):
         assert np.sqrt(np.mean(np.sum((v.reprojected - v.corners) ** 2, axis=1))) == pytest.approx(v.rms_px)
 
 
+def test_either_order_of_the_counts_finds_the_same_board(scene):
+    cam, images = scene
+    a = calibrate_intrinsics(images[:6], BOARD)
+    b = calibrate_intrinsics(images[:6], Board(BOARD.rows, BOARD.cols, BOARD.square))
+    assert np.allclose(a.camera.K, b.camera.K, rtol=1e-3)
+
+
 def test_views_without_the_board_are_reported_not_fatal(scene, caplog):
     cam, images = scene
     blank = np.full_like(images[0], 110)

@@ -87,6 +87,7 @@ BAD_TOML = [
     ("duplicate names", {'name = "cam_02"': 'name = "cam_01"'}, "cam_02.name"),
     ("fisheye", {"fisheye = false": "fisheye = true"}, "cam_01.fisheye"),
     ("bad last row", {"[0.0, 0.0, 1.0]]": "[0.0, 0.0, 2.0]]"}, "cam_01.matrix"),
+    ("negative focal", {"[[600.0,": "[[-600.0,"}, "cam_01.matrix"),
 ]
 
 

@@ -80,6 +80,7 @@ def test_timestamps_group_frames_and_leave_gaps_empty(tmp_path):
     folders = [image_folder(tmp_path, 0, 6, timestamps=t0), image_folder(tmp_path, 1, 5, timestamps=t1)]
     with bodypad_recorded.open_recording(rig, folders) as rec:
         assert rec.mode == "timestamps" and rec.fps == pytest.approx(10.0)
+        assert len(rec) == 6
         sets = list(rec)
     assert [fs.t for fs in sets] == pytest.approx(list(t0[:6]))
     assert sets[3].images[1] is None and sets[3].images[0] is not None

@@ -141,6 +141,12 @@ def _camera(table: dict[str, Any], *, key: str, file: Path) -> CameraSpec:
         raise RigError("must be positive whole pixels", file=file, field=f"{key}.size",
                        expected="[width, height] > 0", got=str(table["size"]))
     K = as_array(table["matrix"], (3, 3), file=file, field=f"{key}.matrix")
+    if K[0, 0] <= 0 or K[1, 1] <= 0:
+        raise RigError("focal lengths must be positive", file=file, field=f"{key}.matrix",
+                       expected="fx = matrix[0][0] > 0 and fy = matrix[1][1] > 0", got=f"fx {K[0, 0]}, fy {K[1, 1]}")
+    if not np.allclose(K[2], [0.0, 0.0, 1.0], atol=1e-6):
+        raise RigError("the last row of a camera matrix is [0, 0, 1]", file=file, field=f"{key}.matrix",
+                       expected="[0, 0, 1]", got=str(K[2].tolist()))
     d = table["distortions"]
     n = len(d) if isinstance(d, (list, tuple)) else 0
     if n not in (4, 5, 8, 12, 14):
