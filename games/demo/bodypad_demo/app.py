@@ -40,7 +40,9 @@ class DemoOptions:
     ``seed``, ``cameras``); ``video`` a path to write the rendered view to;
     ``serve`` to serve the live view on ``host``:``port``; ``realtime`` paces
     a finite source to its frame rate (default: when serving);
-    ``linger_s`` keeps the live view up that long after the game ends.
+    ``linger_s`` keeps the live view up that long after the game ends;
+    ``stills`` maps frame indices to PNG paths to save the rendered view of
+    those frames to; ``max_seconds`` stops at that pad time.
     """
 
     subject: str = "man"
@@ -56,6 +58,7 @@ class DemoOptions:
     width: int = 1280
     rules: Rules = field(default_factory=Rules)
     max_seconds: float | None = None
+    stills: dict[int, Path] = field(default_factory=dict)
 
 
 @dataclass
@@ -94,33 +97,12 @@ def overlay_for(game: PoseSays, t: float, recent: list[str]) -> "Any":
 
 
 def _synthetic_backend(opts: DemoOptions, plan: Plan) -> Backend:
+    """The default synthetic world (empty start, then the scripted player) as a frames-only backend."""
     from bodypad.synthetic import World
+    from bodypad_synthetic.plugin import SyntheticBackend  # the bundled synthetic:// plugin's backend
 
     world = World(subject=opts.subject, motion=to_phases(plan), cameras=opts.cameras, seed=opts.seed)
-    try:
-        from bodypad_synthetic.plugin import SyntheticBackend  # the bundled plugin's backend, if it takes a world
-        return SyntheticBackend(world)
-    except (ImportError, TypeError):
-        return _WorldBackend(world)
-
-
-class _WorldBackend(Backend):
-    """Frame sets straight from a synthetic world's pipeline-facing frames (no truth)."""
-
-    def __init__(self, world: Any) -> None:
-        self.world = world
-        self.rig = world.rig
-        self.fps = float(world.fps)
-        self.live = False
-        self._i = 0
-
-    def read(self, timeout: float | None = None):
-        from bodypad.capture import FrameSet
-
-        if self._i >= self.world.n_frames:
-            return None
-        i, self._i = self._i, self._i + 1
-        return FrameSet(index=i, t=i / self.fps, images=tuple(self.world.frame(i)), arrival=time.perf_counter())
+    return SyntheticBackend(world)
 
 
 def _open_uri(uri: str, registry: Any) -> Backend:
@@ -136,28 +118,33 @@ def _open_uri(uri: str, registry: Any) -> Backend:
         raise bodypad.SourceError(f"cannot open source: {exc}", field="--source", got=uri) from exc
 
 
-def run_demo(opts: DemoOptions, *, on_event: Callable[[str], None] | None = None) -> DemoResult:
+def run_demo(opts: DemoOptions, *, on_event: Callable[[str], None] | None = None,
+             backend: Backend | None = None, pipeline: Callable[..., Any] | None = None) -> DemoResult:
     """Play one session; returns when the player bows ("exit"), or the source ends.
 
     ``on_event`` receives each game event's text line as it happens (for a
-    console log). Raises :class:`bodypad.BodypadInputError` for a bad source
-    or output path.
+    console log). ``backend`` and ``pipeline`` are for tests: a ready source
+    instead of ``opts.source`` / the synthetic world, and a pipeline factory
+    as ``bodypad.open(pipeline=...)`` takes. Raises
+    :class:`bodypad.BodypadInputError` for a bad source or output path.
     """
-    watching = opts.video is not None or opts.serve
+    every_frame = opts.video is not None or bool(opts.stills)
+    watching = every_frame or opts.serve
     realtime = opts.serve if opts.realtime is None else opts.realtime
-    results = ResultTap(keep=64 if opts.video is None else 4096)
+    results = ResultTap(keep=4096 if every_frame else 64)
     registry = bodypad.make_plugin_manager(extra_plugins=[grammar_plugin, results])
     plan: Plan | None = None
-    if opts.source is None:
+    if backend is not None:
+        inner = backend
+    elif opts.source is None:
         plan = plan_session(opts.rules, opts.seed)
         inner = _synthetic_backend(opts, plan)
     else:
         inner = _open_uri(opts.source, registry)
-    tap = ImageTap(inner, keep=8, realtime=realtime, max_ahead=32 if opts.video is not None else None)
+    tap = ImageTap(inner, keep=8, realtime=realtime, max_ahead=32 if every_frame else None)
 
-    game = PoseSays(opts.rules, seed=opts.seed)
-    recent: list[str] = []
-    sink = server = None
+    session = _Session(PoseSays(opts.rules, seed=opts.seed), on_event)
+    sink = None
     frames = 0
     t_start = time.perf_counter()
     try:
@@ -168,68 +155,103 @@ def run_demo(opts: DemoOptions, *, on_event: Callable[[str], None] | None = None
         if opts.serve:
             from bodypad.view import LiveServer
 
-            server = LiveServer(host=opts.host, port=opts.port).start()
+            session.server = LiveServer(host=opts.host, port=opts.port).start()
             if on_event is not None:
-                on_event(f"live view at {server.url} (Ctrl-C to stop)")
+                on_event(f"live view at {session.server.url} (Ctrl-C to stop)")
         cameras = bodypad.CameraGroup.from_rig(tap.rig) if watching else None
-        with bodypad.open(tap, grammar=grammar_plugin.GRAMMAR_NAME, registry=registry) as pad:
+        with bodypad.open(tap, grammar=grammar_plugin.GRAMMAR_NAME, registry=registry, pipeline=pipeline) as pad:
             while True:
                 ev = pad.wait(timeout=0.02 if watching else 0.2)
-                events = ([ev] if ev is not None else []) + pad.poll()
-                for e in events:
-                    if server is not None:
-                        server.publish_event(e)
-                    for g in game.feed(e):
-                        _note(g, recent, server, on_event)
-                    if getattr(e, "type", "") == "command":
-                        recent.append(f"{e.t:6.2f} s  command {e.name}")
-                for g in game.advance(pad.state.t):
-                    _note(g, recent, server, on_event)
-                if watching:
-                    _draw(results.take(), tap, cameras, game, recent, sink, server, video=opts.video is not None)
+                session.pending += ([ev] if ev is not None else []) + pad.poll()
+                if watching:  # the game moves with the frames drawn, so the HUD matches the images
+                    batch = results.take()
+                    for k, res in enumerate(batch):
+                        if session.game.done:
+                            break
+                        session.play_until(res.index, res.t)
+                        _draw(res, tap, cameras, session, sink, stills=opts.stills, latest=k == len(batch) - 1,
+                              width=opts.width)
+                else:
+                    session.play_until(pad.state.frame, pad.state.t)
                 frames = pad.state.frames_processed
-                if game.done or (ev is None and pad.ended):
+                if session.game.done or (ev is None and pad.ended and not session.pending):
                     break
                 if opts.max_seconds is not None and pad.state.t > opts.max_seconds:
                     break
+                if ev is None and pad.ended:
+                    session.play_until(pad.state.frame, pad.state.t)
             frames = pad.state.frames_processed
         wall = time.perf_counter() - t_start
-        if server is not None and opts.linger_s > 0:
+        if session.server is not None and opts.linger_s > 0:
             time.sleep(opts.linger_s)
-        return DemoResult(game.summary(), list(game.log), frames, wall, plan, server.url if server else None)
+        game = session.game
+        return DemoResult(game.summary(), list(game.log), frames, wall, plan,
+                          session.server.url if session.server else None)
     finally:
         if sink is not None:
             sink.close()
-        if server is not None:
-            server.close()
+        if session.server is not None:
+            session.server.close()
         tap.close()
 
 
-def _note(g: GameEvent, recent: list[str], server: Any, on_event: Callable[[str], None] | None) -> None:
-    line = f"{g.t:6.2f} s  {g.text}"
-    recent.append(line)
-    if server is not None:
-        server.publish_event({"type": "game", "kind": g.kind, "t": g.t, "text": g.text, "points": g.points})
-    if on_event is not None:
-        on_event(line)
+class _Session:
+    """The game plus what is shown of it: pending pad events, the recent-lines log, the live server."""
+
+    def __init__(self, game: PoseSays, on_event: Callable[[str], None] | None) -> None:
+        self.game = game
+        self.on_event = on_event
+        self.pending: list[Any] = []
+        self.recent: list[str] = []
+        self.server: Any = None
+
+    def play_until(self, frame: int, t: float) -> None:
+        """Feed the pending events of frames up to ``frame``, then move the game's clock to ``t``."""
+        keep = []
+        for e in self.pending:
+            if getattr(e, "frame", -1) > frame:
+                keep.append(e)
+                continue
+            if self.server is not None:
+                self.server.publish_event(e)
+            if getattr(e, "type", "") == "command":
+                self.recent.append(f"{e.t:6.2f} s  command {e.name}")
+            for g in self.game.feed(e):
+                self._note(g)
+        self.pending = keep
+        for g in self.game.advance(t):
+            self._note(g)
+
+    def _note(self, g: GameEvent) -> None:
+        line = f"{g.t:6.2f} s  {g.text}"
+        self.recent.append(line)
+        del self.recent[:-50]
+        if self.server is not None:
+            self.server.publish_event({"type": "game", "kind": g.kind, "t": g.t, "text": g.text, "points": g.points})
+        if self.on_event is not None:
+            self.on_event(line)
 
 
-def _draw(results: list[Any], tap: ImageTap, cameras: Any, game: PoseSays, recent: list[str], sink: Any,
-          server: Any, *, video: bool) -> None:
-    from bodypad.view import render_view
-
-    todo = results if video else results[-1:]
-    for res in todo:
+def _draw(res: Any, tap: ImageTap, cameras: Any, session: _Session, sink: Any, *, stills: dict[int, Path],
+          latest: bool, width: int) -> None:
+    """Render one result if anyone needs it: the video (every frame), a still, the live view (the latest)."""
+    live = session.server is not None and latest
+    if sink is not None or res.index in stills or live:
         images = tap.images(res.index)
-        if images is None:
-            continue
-        frame = render_view(images, res, cameras, overlay=overlay_for(game, res.t, recent))
-        if sink is not None:
-            sink.write(frame)
-        if server is not None:
-            server.publish_frame(frame)
-    if results:
-        tap.release(results[-1].index)
+        if images is not None:
+            import cv2
+
+            from bodypad.view import render_view
+
+            frame = render_view(images, res, cameras, overlay=overlay_for(session.game, res.t, session.recent),
+                                width=width)
+            if sink is not None:
+                sink.write(frame)
+            if res.index in stills:
+                cv2.imwrite(str(stills[res.index]), frame)
+            if live:
+                session.server.publish_frame(frame)
+    tap.release(res.index)
 
 
 def format_summary(result: DemoResult) -> str:

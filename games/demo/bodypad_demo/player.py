@@ -100,7 +100,9 @@ def plan_session(rules: Rules, seed: int, *, hold_s: float = 0.3, latency_s: flo
     def fires_at(reached: float) -> float:
         return reached + hold_s + latency_s
 
-    add("tpose", 1.2, 0.8)  # the tracker's favourite first pose
+    # a T-pose first, as a game asks for it (the tracker initialises from it); a
+    # script's first phase starts in its pose, so it has no transition
+    add("tpose", 2.2, 0.0)
     add(NEUTRAL, 0.8)
     yes_at = fires_at(add(KEY_POSE["yes"], 1.0, 0.7))
     add(NEUTRAL, 0.3, 0.5)
