@@ -61,7 +61,8 @@ def extrinsics_text(result: ExtrinsicsResult, *, sources: Sequence[Sequence[str]
 def reprojection_picture(images: Sequence[np.ndarray | None], detected: Sequence[np.ndarray],
                          reprojected: Sequence[np.ndarray], *, title: str = "", info: Sequence[str] = (),
                          gain: float = 40.0, tile_height: int = 420,
-                         axes: Sequence[np.ndarray | None] | None = None) -> np.ndarray:
+                         axes: Sequence[np.ndarray | None] | None = None,
+                         labels: Sequence[str] | None = None) -> np.ndarray:
     """One picture per camera: a tile per view plus a residual plot → (H, W, 3) BGR uint8.
 
     ``images[k]`` (H, W[, 3]) uint8 (or None: a blank tile) is view ``k``, with
@@ -71,11 +72,14 @@ def reprojection_picture(images: Sequence[np.ndarray | None], detected: Sequence
     error vector (reprojected − detected) in pixels, rings at 0.25, 0.5, 1 px.
     ``axes[k]``, if given, is (4, 2) pixels of the world origin and the tips of
     its x, y, z axes, drawn as red, green and blue arrows on tile ``k``.
+    ``labels[k]`` is written on tile ``k``; a view whose ``reprojected[k]`` is
+    None (rejected) shows its detected corners only, framed in red.
     """
     axes = list(axes) if axes is not None else [None] * len(images)
-    tiles = [_tile(im, det, rep, gain, tile_height, ax)
-             for im, det, rep, ax in zip(images, detected, reprojected, axes)]
-    panel = _residual_panel([r - d for d, r in zip(detected, reprojected)], tile_height)
+    labels = list(labels) if labels is not None else [""] * len(images)
+    tiles = [_tile(im, det, rep, gain, tile_height, ax, lab)
+             for im, det, rep, ax, lab in zip(images, detected, reprojected, axes, labels)]
+    panel = _residual_panel([r - d for d, r in zip(detected, reprojected) if r is not None], tile_height)
     tiles.append(panel)
     per_row = max(1, min(len(tiles), int(np.ceil(np.sqrt(len(tiles) * 2.0)))))
     rows = []
@@ -97,15 +101,19 @@ def _pad_width(img: np.ndarray, w: int) -> np.ndarray:
     return np.hstack([img, np.full((img.shape[0], w - img.shape[1], 3), 255, np.uint8)])
 
 
-def _tile(image: np.ndarray | None, det: np.ndarray, rep: np.ndarray, gain: float, th: int,
-          axes: np.ndarray | None = None) -> np.ndarray:
+def _tile(image: np.ndarray | None, det: np.ndarray, rep: np.ndarray | None, gain: float, th: int,
+          axes: np.ndarray | None = None, label: str = "") -> np.ndarray:
     if image is None:
         return np.full((th, th * 3 // 4, 3), 40, np.uint8)
     img = image if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
     s = th / img.shape[0]
     img = cv2.resize(img, (max(1, int(round(img.shape[1] * s))), th), interpolation=cv2.INTER_AREA)
     img = (img.astype(np.float32) * 0.5).astype(np.uint8)
-    for p, q in zip(np.asarray(det) * s, np.asarray(rep) * s):
+    if rep is None:
+        for p in np.asarray(det) * s:
+            cv2.circle(img, _pt(p), 4, (60, 220, 60), 1, cv2.LINE_AA)
+        cv2.rectangle(img, (1, 1), (img.shape[1] - 2, img.shape[0] - 2), (40, 40, 255), 3)
+    for p, q in zip(np.asarray(det) * s, np.asarray(rep) * s) if rep is not None else ():
         if not (np.all(np.isfinite(p)) and np.all(np.isfinite(q))):
             continue
         cv2.line(img, _pt(p), _pt(p + (q - p) * gain), (0, 230, 255), 1, cv2.LINE_AA)
@@ -113,9 +121,13 @@ def _tile(image: np.ndarray | None, det: np.ndarray, rep: np.ndarray, gain: floa
         cv2.drawMarker(img, _pt(q), (60, 60, 255), cv2.MARKER_CROSS, 6, 1, cv2.LINE_AA)
     if axes is not None and np.all(np.isfinite(axes)):
         o = np.asarray(axes[0]) * s
-        for tip, colour, label in zip(np.asarray(axes[1:]) * s, ((40, 40, 255), (40, 200, 40), (255, 120, 40)), "xyz"):
+        for tip, colour, name in zip(np.asarray(axes[1:]) * s, ((40, 40, 255), (40, 200, 40), (255, 120, 40)), "xyz"):
             cv2.arrowedLine(img, _pt(o), _pt(tip), colour, 2, cv2.LINE_AA, tipLength=0.15)
-            cv2.putText(img, label, _pt(tip + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv2.LINE_AA)
+            cv2.putText(img, name, _pt(tip + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.5, colour, 1, cv2.LINE_AA)
+    for k, line in enumerate(label.split("\n") if label else []):
+        y = img.shape[0] - 10 - 18 * (len(label.split("\n")) - 1 - k)
+        cv2.putText(img, line, (6, y), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
+        cv2.putText(img, line, (6, y), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)
     return img
 
 
@@ -155,16 +167,24 @@ def write_intrinsics_report(result: IntrinsicsResult, images: Sequence[np.ndarra
     cam = result.camera
     txt = directory / f"{cam.name}-intrinsics.txt"
     txt.write_text(intrinsics_text(result), encoding="utf-8")
+    shown = [k for k, v in enumerate(result.views) if v.corners is not None and images[k] is not None]
     used = [k for k, v in enumerate(result.views) if v.used]
     K = cam.K
     pic = reprojection_picture(
-        [images[k] for k in used], [result.views[k].corners for k in used], [result.views[k].reprojected for k in used],
+        [images[k] for k in shown], [result.views[k].corners for k in shown],
+        [result.views[k].reprojected for k in shown],
+        labels=[_view_label(result.views[k]) for k in shown],
         title=f"{cam.name}: intrinsics from {len(used)} of {len(result.views)} views, RMS {result.rms_px:.3f} px",
         info=[f"fx {K[0, 0]:.1f}  fy {K[1, 1]:.1f}  cx {K[0, 2]:.1f}  cy {K[1, 2]:.1f} px; "
               f"k1 {cam.distortions[0]:+.4f} k2 {cam.distortions[1]:+.4f}; coverage {result.coverage:.0%}"])
     png = directory / f"{cam.name}-intrinsics.png"
     cv2.imwrite(str(png), pic)
     return [txt, png]
+
+
+def _view_label(v) -> str:
+    name = Path(v.source).name
+    return f"{name}: {v.rms_px:.2f} px" if v.used else f"{name}\n{v.status}"
 
 
 def write_extrinsics_report(result: ExtrinsicsResult, images: Sequence[Sequence[np.ndarray | None]],
@@ -190,6 +210,8 @@ def write_extrinsics_report(result: ExtrinsicsResult, images: Sequence[Sequence[
         n = len(keys)
         pic = reprojection_picture(
             [images[c][v] for v, _ in keys], [result.detected[k] for k in keys], [result.reprojected[k] for k in keys],
+            labels=[(Path(sources[c][v]).name if sources is not None else f"view {v}") +
+                    f": {np.sqrt(np.mean(result.errors[(v, c)] ** 2)):.2f} px" for v, _ in keys],
             title=f"{spec.name}: extrinsics, {n} view{'s' if n != 1 else ''}, RMS {result.rms_px[spec.name]:.3f} px",
             info=[f"camera at ({centre[0]:+.3f}, {centre[1]:+.3f}, {centre[2]:+.3f}) m; world = floor board, "
                   f"arrows: x red, y green, z blue, {axis_m:g} m"],

@@ -83,7 +83,7 @@ def run_intrinsics(args: argparse.Namespace) -> int:
     result = calibrate_intrinsics(files, board, name=args.camera, fix_k3=args.fix_k3)
     save_rig(Rig(cameras=[result.camera], metadata={"calibration": "intrinsics", "board": args.board,
                                                       "square_m": args.square}), args.out)
-    images = [cv2.imread(v.source) if v.used else None for v in result.views]
+    images = [cv2.imread(v.source) if v.corners is not None else None for v in result.views]
     written = write_intrinsics_report(result, images, _report_dir(args))
     print(intrinsics_text(result), end="")
     print(f"wrote {args.out} and {', '.join(str(p) for p in written)}")
