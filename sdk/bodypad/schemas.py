@@ -20,11 +20,13 @@ def schema_models() -> dict[str, Any]:
     from bodypad.models.grammar import GrammarSpec
     from bodypad.models.grid import VoxelGridSpec
     from bodypad.models.pose import Pose
+    from bodypad.models.rig_file import RigFile
     from bodypad.models.skeleton import SkeletonFrame
 
     return {
         "camera": CameraSpec,
         "rig": Rig,
+        "rig-file": RigFile,
         "voxel-grid": VoxelGridSpec,
         "body-dimensions": BodyDimensions,
         "skeleton-frame": SkeletonFrame,

@@ -38,6 +38,7 @@ from bodypad.errors import RigError, SourceError
 from bodypad.io.rig_readers import as_array, check_rotation_matrix, read_opencv, read_qualisys, rodrigues
 from bodypad.models.base import validate_model
 from bodypad.models.camera import CameraSpec, Rig
+from bodypad.models.rig_file import RigFile
 
 __all__ = ["load_rig", "save_rig", "detect_format", "rig_to_toml", "adapt_to_image_size", "adapt_rig",
            "CODEC_PADDING_PX"]
@@ -219,8 +220,10 @@ def _tomlable(v: Any) -> Any:
 def save_rig(rig: Rig, path: str | Path) -> Path:
     """Write ``rig`` as a §7 TOML rig file at ``path`` (parent folders made); returns the path."""
     path = Path(path)
+    data = rig_to_toml(rig)
+    RigFile.model_validate(data)  # what bodypad writes is what schemas/rig-file.schema.json describes
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(tomli_w.dumps(rig_to_toml(rig)), encoding="utf-8")
+    path.write_text(tomli_w.dumps(data), encoding="utf-8")
     return path
 
 
