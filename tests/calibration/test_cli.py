@@ -34,6 +34,24 @@ def test_intrinsics_command_writes_rig_and_report(tmp_path, capsys):
     assert "left" in capsys.readouterr().out
 
 
+def test_intrinsics_from_a_video_samples_frames(tmp_path):
+    rng = np.random.default_rng(12)
+    cam = make_camera("truth", eye=[0, 0, 0], target=[0, 1, 0], f=600.0)
+    video = tmp_path / "wave.avi"
+    w = cv2.VideoWriter(str(video), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (640, 480))
+    for R, t in intrinsics_poses(cam, BOARD, 8, rng):  # each pose held for half a second
+        img = cv2.cvtColor(render_board(cam, BOARD, R, t, rng=rng), cv2.COLOR_GRAY2BGR)
+        for _ in range(5):
+            w.write(img)
+    w.release()
+    out = tmp_path / "v.toml"
+    assert main(["calibrate", "intrinsics", "--images", str(video), "--every", "0.5", "--board", "7x6",
+                 "--square", "0.04", "--out", str(out)]) == 0
+    assert abs(load_rig(out).cameras[0].K[0, 0] / 600.0 - 1) < 0.005
+    text = (tmp_path / "v-report" / "cam_01-intrinsics.txt").read_text()
+    assert text.count("wave.avi@") == 8  # one view per held pose
+
+
 def test_extrinsics_command_places_cameras_on_the_floor_board(tmp_path):
     rng = np.random.default_rng(4)
     board = Board(7, 6, 0.12)

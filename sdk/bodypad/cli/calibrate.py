@@ -27,7 +27,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     verbs.required = True
 
     pi = verbs.add_parser("intrinsics", help="one camera's matrix and distortion from checkerboard images")
-    pi.add_argument("--images", required=True, help="glob of the camera's board images (quote it)")
+    pi.add_argument("--images", required=True, help="glob of the camera's board images or videos (quote it)")
+    pi.add_argument("--every", type=float, default=0.5, metavar="SECONDS",
+                    help="for videos: use one frame every SECONDS (default 0.5)")
     _board_args(pi)
     pi.add_argument("--camera", default="cam_01", help="the camera's name in the rig file (default cam_01)")
     pi.add_argument("--fix-k3", action="store_true", help="fit k1, k2, p1, p2 only (steadier with few views)")
@@ -74,16 +76,18 @@ def _report_dir(args: argparse.Namespace) -> Path:
 
 def run_intrinsics(args: argparse.Namespace) -> int:
     from bodypad.calibration import calibrate_intrinsics, parse_board
+    from bodypad.calibration.frames import load_views
     from bodypad.calibration.report import intrinsics_text, write_intrinsics_report
     from bodypad.io.rigfile import save_rig
     from bodypad.models.camera import Rig
 
     board = parse_board(args.board, args.square)
-    files = _glob(args.images, "--images")
-    result = calibrate_intrinsics(files, board, name=args.camera, fix_k3=args.fix_k3)
+    if not (args.every > 0):
+        raise BodypadInputError("must be positive", field="--every", expected="> 0 seconds", got=str(args.every))
+    images, labels = load_views(_glob(args.images, "--images"), every_s=args.every)
+    result = calibrate_intrinsics(images, board, name=args.camera, fix_k3=args.fix_k3, sources=labels)
     save_rig(Rig(cameras=[result.camera], metadata={"calibration": "intrinsics", "board": args.board,
                                                       "square_m": args.square}), args.out)
-    images = [cv2.imread(v.source) if v.corners is not None else None for v in result.views]
     written = write_intrinsics_report(result, images, _report_dir(args))
     print(intrinsics_text(result), end="")
     print(f"wrote {args.out} and {', '.join(str(p) for p in written)}")
