@@ -14,12 +14,12 @@ import bodypad
 from bodypad.harness.command_metrics import MATCH_SLACK_S, true_commands
 from bodypad.synthetic import World
 
-# the "commands" script for seed 0: T-pose, rest, a Y-pose, rest, a bow (then more, cut at 11 s)
-URI = "synthetic://?subject=man&motion=commands&seed=0&seconds=11"
+# the "commands" script for seed 0: T-pose, rest, a Y-pose, rest, a bow (then more, cut at 12 s)
+URI = "synthetic://?subject=man&motion=commands&seed=0&seconds=12"
 
 
 def test_a_scripted_session_says_yes_then_exit_on_time():
-    world = World("man", motion="commands", seed=0, seconds=11.0)
+    world = World("man", motion="commands", seed=0, seconds=12.0)
     truth = true_commands(world.truth_poses(), np.arange(world.n_frames) / world.fps)
     assert [c.name for c in truth] == ["yes", "exit"]
 
