@@ -73,6 +73,30 @@ def test_extrinsics_command_places_cameras_on_the_floor_board(tmp_path):
     assert cv2.imread(str(tmp_path / "rig-report" / f"{cams[0].name}-extrinsics.png")) is not None
 
 
+def test_extrinsics_from_videos_recorded_together(tmp_path, capsys):
+    rng = np.random.default_rng(6)
+    board = Board(7, 6, 0.12)
+    cams = ring_cameras(3)
+    save_rig(Rig(cameras=[c.to_spec().model_copy(update={"rotation": None, "translation": None}) for c in cams]),
+             tmp_path / "intr.toml")
+    args = ["calibrate", "extrinsics", "--intrinsics", str(tmp_path / "intr.toml"), "--board", "7x6",
+            "--square", "0.12", "--every", "0.5", "--floor-view", "1", "--out", str(tmp_path / "rig.toml")]
+    for c in cams:
+        path = tmp_path / f"{c.name}.avi"
+        w = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, c.size)
+        empty = np.full((c.size[1], c.size[0], 3), 110, np.uint8)
+        floor = cv2.cvtColor(render_board(c, board, R_FLOOR, T_FLOOR, rng=rng), cv2.COLOR_GRAY2BGR)
+        for frame in [empty] * 5 + [floor] * 5 + [empty] * 3:  # the board lies on the floor from 0.5 s to 1 s
+            w.write(frame)
+        w.release()
+        args += ["--images", f"{c.name}={path}"]
+    assert main(args) == 0
+    for s, t in zip(load_rig(tmp_path / "rig.toml").cameras, cams):
+        check_pose(Camera.from_spec(s), t)
+    out = capsys.readouterr().out
+    assert "cam_01.avi@0.00s: board not found" in out and "@0.50s: RMS" in out
+
+
 def test_convert_writes_a_rig_file_that_loads_back(tmp_path):
     src = tmp_path / "a.toml"
     rig = Rig(cameras=[make_camera("c1", eye=[2, 0, 1], target=[0, 0, 1]).to_spec()])

@@ -13,10 +13,10 @@ See docs/calibration.md.
 
 from bodypad.calibration.board import Board, detect_corners, ordering_is_unique, parse_board
 from bodypad.calibration.extrinsics import ExtrinsicsResult, board_pose, calibrate_extrinsics
-from bodypad.calibration.intrinsics import IntrinsicsResult, ViewResult, calibrate_intrinsics
+from bodypad.calibration.intrinsics import IntrinsicsResult, ViewResult, calibrate_from_corners, calibrate_intrinsics
 
 __all__ = [
     "Board", "parse_board", "detect_corners", "ordering_is_unique",
-    "calibrate_intrinsics", "IntrinsicsResult", "ViewResult",
+    "calibrate_intrinsics", "calibrate_from_corners", "IntrinsicsResult", "ViewResult",
     "calibrate_extrinsics", "ExtrinsicsResult", "board_pose",
 ]

@@ -93,7 +93,8 @@ def to_gray(image: np.ndarray) -> np.ndarray:
     return image
 
 
-def detect_corners(image: np.ndarray, board: Board, *, canonical: bool = True) -> np.ndarray | None:
+def detect_corners(image: np.ndarray, board: Board, *, canonical: bool = True,
+                   thorough: bool = True) -> np.ndarray | None:
     """Find the board's inner corners in one image.
 
     Parameters
@@ -105,6 +106,9 @@ def detect_corners(image: np.ndarray, board: Board, *, canonical: bool = True) -
     canonical:
         Reorder the corners to the camera-independent order described in the
         module docstring (for intrinsics alone any order would do).
+    thorough:
+        Try the sector-based detector when the classic one fails (about a
+        second per large image); off for long streams of video frames.
 
     Returns
     -------
@@ -112,13 +116,15 @@ def detect_corners(image: np.ndarray, board: Board, *, canonical: bool = True) -
     order of :meth:`Board.object_points`, or ``None`` if the board is not found.
     """
     gray = to_gray(image)
-    flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
+    flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_FAST_CHECK
     ok, corners = cv2.findChessboardCorners(gray, board.pattern, flags=flags)
     if ok:
         pts = corners.reshape(-1, 2).astype(np.float32)
         half = _subpix_half_window(pts, board)
         pts = cv2.cornerSubPix(gray, pts.reshape(-1, 1, 2), (half, half), (-1, -1), _SUBPIX_CRITERIA)
         pts = pts.reshape(-1, 2).astype(np.float64)
+    elif not thorough:
+        return None
     else:
         # the sector-based detector, on an image at most ~1000 px across (it is slow on large ones),
         # its corners then refined on the full image

@@ -22,7 +22,7 @@ from bodypad.calibration.board import Board, detect_corners
 from bodypad.errors import BodypadInputError
 from bodypad.models.camera import CameraSpec
 
-__all__ = ["ViewResult", "IntrinsicsResult", "calibrate_intrinsics", "coverage", "MIN_VIEWS"]
+__all__ = ["ViewResult", "IntrinsicsResult", "calibrate_intrinsics", "calibrate_from_corners", "coverage", "MIN_VIEWS"]
 
 log = logging.getLogger(__name__)
 
@@ -117,8 +117,7 @@ def calibrate_intrinsics(
     labels = list(sources) if sources is not None else [
         str(im) if isinstance(im, (str, Path)) else f"image {i}" for i, im in enumerate(images)]
     size: tuple[int, int] | None = None
-    found: list[tuple[int, np.ndarray]] = []
-    views: list[ViewResult] = []
+    corners: list[np.ndarray | None] = []
     for i, im in enumerate(images):
         arr = _read(im, labels[i])
         h, w = arr.shape[:2]
@@ -127,17 +126,38 @@ def calibrate_intrinsics(
         elif size != (w, h):
             raise BodypadInputError("all images of one camera must have the same size", file=labels[i],
                                     expected=f"{size[0]}x{size[1]}", got=f"{w}x{h}")
-        pts = detect_corners(arr, board)
-        views.append(ViewResult(labels[i], "used" if pts is not None else "not found", pts))
-        if pts is None:
+        corners.append(detect_corners(arr, board))
+        if corners[-1] is None:
             log.warning("%s: board %dx%d not found; view skipped", labels[i], board.cols, board.rows)
-        else:
-            found.append((i, pts))
     if size is None:
         raise BodypadInputError("no images given", field="--images", expected="at least one image", got="none")
+    return calibrate_from_corners(corners, size, board, name=name, sources=labels, min_views=min_views,
+                                  outlier_factor=outlier_factor, outlier_floor_px=outlier_floor_px, fix_k3=fix_k3)
 
+
+def calibrate_from_corners(
+    corners: Sequence[np.ndarray | None],
+    size: tuple[int, int],
+    board: Board,
+    *,
+    name: str = "cam_01",
+    sources: Sequence[str] | None = None,
+    min_views: int = MIN_VIEWS,
+    outlier_factor: float = 3.0,
+    outlier_floor_px: float = 1.0,
+    fix_k3: bool = False,
+) -> IntrinsicsResult:
+    """:func:`calibrate_intrinsics` from already detected corners.
+
+    ``corners[k]``: (N, 2) float64 pixels of view k (``detect_corners``), or
+    None where the board was not found; ``size`` = (w, h) of the images. For
+    streams of views too large to hold in memory (videos).
+    """
+    labels = list(sources) if sources is not None else [f"image {i}" for i in range(len(corners))]
+    views = [ViewResult(labels[i], "used" if c is not None else "not found", c) for i, c in enumerate(corners)]
+    found = [(i, c) for i, c in enumerate(corners) if c is not None]
     active = [i for i, _ in found]
-    corners = dict(found)
+    by_view = dict(found)
     flags = cv2.CALIB_FIX_K3 if fix_k3 else 0
     obj = board.object_points().astype(np.float32)
     rejected: dict[int, str] = {}
@@ -148,12 +168,12 @@ def calibrate_intrinsics(
                 expected=f"at least {min_views} views with the whole {board.cols}x{board.rows} board",
                 got=f"{len(active)} of {len(views)}")
         rms, K, dist, rvecs, tvecs = cv2.calibrateCamera(
-            [obj] * len(active), [corners[i].astype(np.float32).reshape(-1, 1, 2) for i in active],
+            [obj] * len(active), [by_view[i].astype(np.float32).reshape(-1, 1, 2) for i in active],
             size, None, None, flags=flags)
         per_view = []
         for k, i in enumerate(active):
             proj, _ = cv2.projectPoints(obj.astype(np.float64), rvecs[k], tvecs[k], K, dist)
-            per_view.append(float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - corners[i]) ** 2, axis=1)))))
+            per_view.append(float(np.sqrt(np.mean(np.sum((proj.reshape(-1, 2) - by_view[i]) ** 2, axis=1)))))
         worst = int(np.argmax(per_view))
         median = float(np.median(per_view))
         if (per_view[worst] > max(outlier_factor * median, outlier_floor_px) and len(active) > min_views):
@@ -176,7 +196,7 @@ def calibrate_intrinsics(
         else:
             out_views.append(v)
 
-    cov = coverage([corners[i] for i in active], size)
+    cov = coverage([by_view[i] for i in active], size)
     warnings = []
     if cov < 0.5:
         msg = (f"camera {name!r}: the board covered only {cov:.0%} of the image; the principal point and "

@@ -18,7 +18,7 @@ import numpy as np
 from bodypad.calibration.extrinsics import ExtrinsicsResult
 from bodypad.calibration.intrinsics import IntrinsicsResult
 
-__all__ = ["intrinsics_text", "extrinsics_text", "reprojection_picture", "write_intrinsics_report",
+__all__ = ["intrinsics_text", "extrinsics_text", "reprojection_picture", "thumbnail", "write_intrinsics_report",
            "write_extrinsics_report"]
 
 
@@ -62,7 +62,8 @@ def reprojection_picture(images: Sequence[np.ndarray | None], detected: Sequence
                          reprojected: Sequence[np.ndarray], *, title: str = "", info: Sequence[str] = (),
                          gain: float = 40.0, tile_height: int = 420,
                          axes: Sequence[np.ndarray | None] | None = None,
-                         labels: Sequence[str] | None = None) -> np.ndarray:
+                         labels: Sequence[str] | None = None,
+                         size: tuple[int, int] | None = None) -> np.ndarray:
     """One picture per camera: a tile per view plus a residual plot → (H, W, 3) BGR uint8.
 
     ``images[k]`` (H, W[, 3]) uint8 (or None: a blank tile) is view ``k``, with
@@ -74,10 +75,12 @@ def reprojection_picture(images: Sequence[np.ndarray | None], detected: Sequence
     its x, y, z axes, drawn as red, green and blue arrows on tile ``k``.
     ``labels[k]`` is written on tile ``k``; a view whose ``reprojected[k]`` is
     None (rejected) shows its detected corners only, framed in red.
+    ``size`` = (w, h) of the camera's images, when ``images`` are reduced copies
+    (the pixel coordinates refer to full-size images).
     """
     axes = list(axes) if axes is not None else [None] * len(images)
     labels = list(labels) if labels is not None else [""] * len(images)
-    tiles = [_tile(im, det, rep, gain, tile_height, ax, lab)
+    tiles = [_tile(im, det, rep, gain, tile_height, ax, lab, size)
              for im, det, rep, ax, lab in zip(images, detected, reprojected, axes, labels)]
     panel = _residual_panel([r - d for d, r in zip(detected, reprojected) if r is not None], tile_height)
     tiles.append(panel)
@@ -95,6 +98,14 @@ def reprojection_picture(images: Sequence[np.ndarray | None], detected: Sequence
     return np.vstack([header, body])
 
 
+def thumbnail(image: np.ndarray, height: int = 420) -> np.ndarray:
+    """A reduced copy of ``image`` for the reports (keeps memory small with many large views)."""
+    if image.shape[0] <= height:
+        return image
+    s = height / image.shape[0]
+    return cv2.resize(image, (max(1, int(round(image.shape[1] * s))), height), interpolation=cv2.INTER_AREA)
+
+
 def _pad_width(img: np.ndarray, w: int) -> np.ndarray:
     if img.shape[1] >= w:
         return img
@@ -102,12 +113,14 @@ def _pad_width(img: np.ndarray, w: int) -> np.ndarray:
 
 
 def _tile(image: np.ndarray | None, det: np.ndarray, rep: np.ndarray | None, gain: float, th: int,
-          axes: np.ndarray | None = None, label: str = "") -> np.ndarray:
+          axes: np.ndarray | None = None, label: str = "", size: tuple[int, int] | None = None) -> np.ndarray:
     if image is None:
-        return np.full((th, th * 3 // 4, 3), 40, np.uint8)
+        w = th * 3 // 4 if size is None else max(1, int(round(size[0] * th / size[1])))
+        return np.full((th, w, 3), 40, np.uint8)
     img = image if image.ndim == 3 else cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
-    s = th / img.shape[0]
-    img = cv2.resize(img, (max(1, int(round(img.shape[1] * s))), th), interpolation=cv2.INTER_AREA)
+    full_w, full_h = size if size is not None else (img.shape[1], img.shape[0])
+    s = th / full_h
+    img = cv2.resize(img, (max(1, int(round(full_w * s))), th), interpolation=cv2.INTER_AREA)
     img = (img.astype(np.float32) * 0.5).astype(np.uint8)
     if rep is None:
         for p in np.asarray(det) * s:
@@ -162,7 +175,10 @@ def _pt(p: np.ndarray) -> tuple[int, int]:
 
 def write_intrinsics_report(result: IntrinsicsResult, images: Sequence[np.ndarray | None],
                             directory: Path) -> list[Path]:
-    """Write ``<name>-intrinsics.txt`` and ``<name>-intrinsics.png``; ``images[k]`` is ``result.views[k]``'s image."""
+    """Write ``<name>-intrinsics.txt`` and ``<name>-intrinsics.png``.
+
+    ``images[k]`` is ``result.views[k]``'s image, or a reduced copy of it (see :func:`thumbnail`).
+    """
     directory.mkdir(parents=True, exist_ok=True)
     cam = result.camera
     txt = directory / f"{cam.name}-intrinsics.txt"
@@ -173,7 +189,7 @@ def write_intrinsics_report(result: IntrinsicsResult, images: Sequence[np.ndarra
     pic = reprojection_picture(
         [images[k] for k in shown], [result.views[k].corners for k in shown],
         [result.views[k].reprojected for k in shown],
-        labels=[_view_label(result.views[k]) for k in shown],
+        labels=[_view_label(result.views[k]) for k in shown], size=cam.size,
         title=f"{cam.name}: intrinsics from {len(used)} of {len(result.views)} views, RMS {result.rms_px:.3f} px",
         info=[f"fx {K[0, 0]:.1f}  fy {K[1, 1]:.1f}  cx {K[0, 2]:.1f}  cy {K[1, 2]:.1f} px; "
               f"k1 {cam.distortions[0]:+.4f} k2 {cam.distortions[1]:+.4f}; coverage {result.coverage:.0%}"])
@@ -190,7 +206,9 @@ def _view_label(v) -> str:
 def write_extrinsics_report(result: ExtrinsicsResult, images: Sequence[Sequence[np.ndarray | None]],
                             directory: Path, *, sources: Sequence[Sequence[str]] | None = None,
                             axis_m: float = 0.5) -> list[Path]:
-    """Write ``extrinsics.txt`` and ``<name>-extrinsics.png`` per camera; ``images[c][v]`` is camera c's view v.
+    """Write ``extrinsics.txt`` and ``<name>-extrinsics.png`` per camera.
+
+    ``images[c][v]`` is camera c's view v, or a reduced copy of it (see :func:`thumbnail`).
 
     The pictures show the world axes (``axis_m`` metres long) from the origin.
     """
@@ -215,7 +233,7 @@ def write_extrinsics_report(result: ExtrinsicsResult, images: Sequence[Sequence[
             title=f"{spec.name}: extrinsics, {n} view{'s' if n != 1 else ''}, RMS {result.rms_px[spec.name]:.3f} px",
             info=[f"camera at ({centre[0]:+.3f}, {centre[1]:+.3f}, {centre[2]:+.3f}) m; world = floor board, "
                   f"arrows: x red, y green, z blue, {axis_m:g} m"],
-            axes=[axes_px] * n)
+            axes=[axes_px] * n, size=spec.size)
         p = directory / f"{spec.name}-extrinsics.png"
         cv2.imwrite(str(p), pic)
         out.append(p)

@@ -40,10 +40,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     pe.add_argument("--intrinsics", required=True, nargs="+", type=Path,
                     help="calibration file(s) holding every camera's intrinsics (any supported format)")
     pe.add_argument("--images", required=True, action="append", metavar="NAME=GLOB",
-                    help="one per camera: its board views; views are matched across cameras by sorted file order")
+                    help="one per camera: its board images (matched across cameras by sorted file order), "
+                         "or one video per camera, all recorded together (frames matched by index)")
     _board_args(pe)
     pe.add_argument("--floor-view", type=int, default=0,
-                    help="index (in sorted order) of the view with the board on the floor (default 0)")
+                    help="index (in sorted order, or of the sampled frame sets) of the view with the board on the floor (default 0)")
+    pe.add_argument("--every", type=float, default=0.5, metavar="SECONDS",
+                    help="with one video per camera (recorded together): use a frame set every SECONDS (default 0.5)")
     _out_args(pe)
     pe.set_defaults(func=run_extrinsics)
 
@@ -70,32 +73,53 @@ def _glob(pattern: str, what: str) -> list[str]:
     return files
 
 
+def _check_every(every: float) -> None:
+    if not (every > 0):
+        raise BodypadInputError("must be positive", field="--every", expected="> 0 seconds", got=str(every))
+
+
 def _report_dir(args: argparse.Namespace) -> Path:
     return args.report if args.report is not None else args.out.with_name(args.out.stem + "-report")
 
 
 def run_intrinsics(args: argparse.Namespace) -> int:
-    from bodypad.calibration import calibrate_intrinsics, parse_board
-    from bodypad.calibration.frames import load_views
-    from bodypad.calibration.report import intrinsics_text, write_intrinsics_report
+    from bodypad.calibration import calibrate_from_corners, detect_corners, parse_board
+    from bodypad.calibration.frames import iter_views
+    from bodypad.calibration.report import intrinsics_text, thumbnail, write_intrinsics_report
     from bodypad.io.rigfile import save_rig
     from bodypad.models.camera import Rig
 
     board = parse_board(args.board, args.square)
-    if not (args.every > 0):
-        raise BodypadInputError("must be positive", field="--every", expected="> 0 seconds", got=str(args.every))
-    images, labels = load_views(_glob(args.images, "--images"), every_s=args.every)
-    result = calibrate_intrinsics(images, board, name=args.camera, fix_k3=args.fix_k3, sources=labels)
+    _check_every(args.every)
+    labels, corners, thumbs = [], [], []
+    size = None
+    for label, im in iter_views(_glob(args.images, "--images"), every_s=args.every):
+        if size is None:
+            size = (im.shape[1], im.shape[0])
+        elif size != (im.shape[1], im.shape[0]):
+            raise BodypadInputError("all images of one camera must have the same size", file=label,
+                                    expected=f"{size[0]}x{size[1]}", got=f"{im.shape[1]}x{im.shape[0]}")
+        pts = detect_corners(im, board)
+        if pts is None:
+            print(f"{label}: board not found; view skipped")
+        labels.append(label)
+        corners.append(pts)
+        thumbs.append(thumbnail(im) if pts is not None else None)
+    if size is None:
+        raise BodypadInputError("no frames in the given files", field="--images", expected="images or video frames",
+                                got="none")
+    result = calibrate_from_corners(corners, size, board, name=args.camera, fix_k3=args.fix_k3, sources=labels)
     save_rig(Rig(cameras=[result.camera], metadata={"calibration": "intrinsics", "board": args.board,
                                                       "square_m": args.square}), args.out)
-    written = write_intrinsics_report(result, images, _report_dir(args))
+    written = write_intrinsics_report(result, thumbs, _report_dir(args))
     print(intrinsics_text(result), end="")
     print(f"wrote {args.out} and {', '.join(str(p) for p in written)}")
     return 0
 
 
 def run_extrinsics(args: argparse.Namespace) -> int:
-    from bodypad.calibration import calibrate_extrinsics, detect_corners, parse_board
+    from bodypad.calibration import calibrate_extrinsics, parse_board
+    from bodypad.calibration.frames import is_video, iter_synced_views
     from bodypad.calibration.report import extrinsics_text, write_extrinsics_report
     from bodypad.io.rigfile import load_rig, save_rig
 
@@ -120,31 +144,61 @@ def run_extrinsics(args: argparse.Namespace) -> int:
     if missing:
         raise BodypadInputError("every camera needs its board images", field="--images",
                                 expected="NAME=GLOB for each camera", got=f"none for {', '.join(missing)}")
-    counts = {n: len(per_cam[n]) for n in names}
-    if len(set(counts.values())) != 1:
-        raise BodypadInputError("views are matched by sorted file order, so every camera needs as many images",
-                                field="--images", expected="the same number of images per camera",
-                                got=", ".join(f"{n}: {k}" for n, k in counts.items()))
-    V = next(iter(counts.values()))
-    views: list[dict[int, object]] = [{} for _ in range(V)]
-    images: list[list[object]] = [[] for _ in names]
-    for c, name in enumerate(names):
-        for v, f in enumerate(per_cam[name]):
-            im = cv2.imread(f)
-            if im is None:
-                raise BodypadInputError("cannot read the image", file=f, expected="an image file", got="unreadable")
-            views[v][c] = detect_corners(im, board)
-            images[c].append(im if views[v][c] is not None else None)
-            if views[v][c] is None:
-                print(f"{f}: board not found; view skipped for {name}")
+    _check_every(args.every)
+    videos = [len(per_cam[n]) == 1 and is_video(per_cam[n][0]) for n in names]
+    views: list[dict[int, object]] = []
+    thumbs: list[list[object]] = [[] for _ in names]
+    sources: list[list[str]] = [[] for _ in names]
+    if all(videos):  # videos recorded together: frame sets sampled every --every seconds
+        for t, frames in iter_synced_views([per_cam[n][0] for n in names], every_s=args.every):
+            views.append(_detect_set(frames, board, names, [f"{per_cam[n][0]}@{t:.2f}s" for n in names],
+                                     thumbs, sources, thorough=False))
+    else:
+        if any(videos) or any(is_video(f) for n in names for f in per_cam[n]):
+            raise BodypadInputError("give either one video per camera or images for every camera",
+                                    field="--images", expected="NAME=VIDEO for all, or NAME=GLOB of images for all",
+                                    got="a mix")
+        counts = {n: len(per_cam[n]) for n in names}
+        if len(set(counts.values())) != 1:
+            raise BodypadInputError("views are matched by sorted file order, so every camera needs as many images",
+                                    field="--images", expected="the same number of images per camera",
+                                    got=", ".join(f"{n}: {k}" for n, k in counts.items()))
+        for v in range(next(iter(counts.values()))):
+            frames = [_read_image(per_cam[n][v]) for n in names]
+            views.append(_detect_set(frames, board, names, [per_cam[n][v] for n in names], thumbs, sources))
     result = calibrate_extrinsics(cams, views, board, floor_view=args.floor_view,
                                   metadata={"board": args.board, "square_m": args.square})
     save_rig(result.rig, args.out)
-    sources = [per_cam[n] for n in names]
-    written = write_extrinsics_report(result, images, _report_dir(args), sources=sources)
+    written = write_extrinsics_report(result, thumbs, _report_dir(args), sources=sources)
     print(extrinsics_text(result, sources=sources), end="")
     print(f"wrote {args.out} and {', '.join(str(p) for p in written)}")
     return 0
+
+
+def _read_image(path: str):
+    im = cv2.imread(path)
+    if im is None:
+        raise BodypadInputError("cannot read the image", file=path, expected="an image file", got="unreadable")
+    return im
+
+
+def _detect_set(frames, board, names, labels, thumbs, sources, *, thorough: bool = True) -> dict[int, object]:
+    """One view: detect the board in each camera's frame; keep thumbnails and labels for the report.
+
+    Video frame sets use the fast detector only (``thorough=False``): there are many of them.
+    """
+    from bodypad.calibration import detect_corners
+    from bodypad.calibration.report import thumbnail
+
+    view: dict[int, object] = {}
+    for c, (im, label) in enumerate(zip(frames, labels)):
+        pts = detect_corners(im, board, thorough=thorough)
+        view[c] = pts
+        thumbs[c].append(thumbnail(im) if pts is not None else None)
+        sources[c].append(label)
+        if pts is None:
+            print(f"{label}: board not found; view skipped for {names[c]}")
+    return view
 
 
 def run_convert(args: argparse.Namespace) -> int:
