@@ -28,6 +28,11 @@ Rules (each deviation from a clean recording is logged as a warning):
   camera matrix, a resolution change scales it), with a warning; the
   backend's :attr:`RecordedBackend.rig` is the adapted rig — use it to project.
 
+``FrameSet.meta`` holds ``"frames"`` (each camera's frame index in its
+source, or None) and ``"frame_t"`` (each camera's frame time, seconds: its
+timestamp, or the set's time when grouping by index; None when absent), as
+live sets do.
+
 The backend is not live (``live = False``): ``eval``/``track`` read every set.
 """
 
@@ -303,8 +308,9 @@ class RecordedBackend(Backend):
             images.append(im)
             frames.append(k)
         self._i += 1
-        return FrameSet(index=i, t=i / self.fps, images=tuple(images), arrival=time.perf_counter(),
-                        meta={"frames": tuple(frames)})
+        t = i / self.fps
+        return FrameSet(index=i, t=t, images=tuple(images), arrival=time.perf_counter(),
+                        meta={"frames": tuple(frames), "frame_t": [t if k is not None else None for k in frames]})
 
     def _read_stamped(self) -> FrameSet | None:
         i = self._i
@@ -324,7 +330,10 @@ class RecordedBackend(Backend):
                 return None
             images.append(im)
         self._i += 1
-        return FrameSet(index=i, t=t0, images=tuple(images), arrival=time.perf_counter(), meta={"frames": frames})
+        frame_t = [float(src.timestamps[k]) if k is not None else None  # type: ignore[index]
+                   for src, k in zip(self._src, frames)]
+        return FrameSet(index=i, t=t0, images=tuple(images), arrival=time.perf_counter(),
+                        meta={"frames": frames, "frame_t": frame_t})
 
     def close(self) -> None:
         if not self._closed:

@@ -85,6 +85,7 @@ def test_timestamps_group_frames_and_leave_gaps_empty(tmp_path):
     assert [fs.t for fs in sets] == pytest.approx(list(t0[:6]))
     assert sets[3].images[1] is None and sets[3].images[0] is not None
     assert [fs.meta["frames"][1] for fs in sets] == [0, 1, 2, None, 3, 4]
+    assert sets[4].meta["frame_t"] == pytest.approx([0.4, 0.404])  # each camera's own timestamp
 
 
 def test_timestamps_and_offsets_together_are_refused(tmp_path):
