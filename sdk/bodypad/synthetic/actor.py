@@ -197,8 +197,8 @@ class Actor:
                                                       sph(an, self._r(0.020))])
             ws = np.cross(dsh, fs)
             add_solid(f"{side}_foot", "shoes", [sph(an + 0.018 * H * dsh - 0.01 * H * fs, 0.022 * H),
-                                                 ell(an + 0.025 * H * dsh + 0.085 * H * fs, fs, ws, dsh,
-                                                     0.05 * H, 0.028 * H, 0.014 * H)])
+                                                 ell(an + 0.025 * H * dsh + 0.075 * H * fs, fs, ws, dsh,
+                                                     0.045 * H, 0.028 * H, 0.014 * H)])
         sol = np.asarray(solid, int)
         return ActorGeometry(
             centres=np.asarray(cents, float), axes=np.asarray(axes, float), solid=sol,

@@ -5,20 +5,24 @@ Per frame and camera (all OpenCV, no per-pixel Python):
 1. copy the precomputed background (:mod:`bodypad.synthetic.room`);
 2. darken the floor by the player's soft shadow: the body's ellipsoids are
    projected from the ceiling lamp onto the floor into a 2 cm floor raster
-   (darker for parts near the floor: up to 55 % under the feet), blurred,
+   (darker for parts near the floor: 60 % under and around the feet, a
+   contact shadow 1.5× the foot's footprint), blurred (σ 4 cm),
    and looked up through each floor pixel's floor coordinates (``cv2.remap``
    on the shadow's bounding box only);
 3. draw the body parts far to near (painter's order): each solid's exact
    silhouette is the convex hull of its ellipsoids' silhouettes — for an
    ellipsoid, the projection of its circle of tangency seen from the camera
-   centre (32 points) — filled with ``cv2.fillConvexPoly`` at 1/16 pixel,
+   centre (a 32-gon circumscribing it) — filled with ``cv2.fillConvexPoly`` at 1/16 pixel,
    with a darker rim and a lit core; the same fills write the part labels;
 4. multiply by the illumination gain (slow flicker, lighting step, camera
    dark) and add zero-mean Gaussian sensor noise (σ = 4 grey levels) from a
    precomputed tile at a random offset.
 
 The player mask is exactly the set of pixels the player's fills wrote and
-no other solid covered afterwards.
+no other solid covered afterwards. Fills are conservative: a pixel is filled
+when its square touches the silhouette (the hull is grown by the pixel
+square before filling), so the pixel of every point of the body's
+projection is in the mask.
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ __all__ = ["Renderer", "RenderedFrame", "silhouette_points", "NOISE_SIGMA", "SHA
 
 NOISE_SIGMA = 4.0
 """Standard deviation of the per-pixel sensor noise, grey levels."""
-SHADOW_MAX = 0.55
+SHADOW_MAX = 0.6
 """Darkening of the floor right under the feet (fraction of the lit floor's brightness)."""
 SHADOW_MASK_LEVEL = 0.08
 """Floor pixels darkened by at least this fraction are in the truth's shadow mask."""
@@ -48,6 +52,7 @@ _SHIFT = 4
 _RES = 0.02          # shadow raster, metres per cell
 _HALF = 1.4          # shadow raster half-size, metres
 _PAD = 48            # noise tile margin, pixels
+_PIXEL_SQUARE = np.array([[-8, -8], [8, -8], [8, 8], [-8, 8]], np.int32)  # ±½ pixel at 1/16-pixel units
 
 
 @dataclass
@@ -93,7 +98,8 @@ def silhouette_points(camera: Camera, geom: ActorGeometry) -> tuple[np.ndarray, 
     e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
     e2 = np.cross(oh, e1)
     th = np.linspace(0, 2 * math.pi, _K, endpoint=False)
-    rho = np.sqrt(1.0 - 1.0 / n2c)
+    # the polygon circumscribes the circle of tangency, so its projection contains the exact silhouette
+    rho = np.sqrt(1.0 - 1.0 / n2c) / math.cos(math.pi / _K)
     p = (o / n2c[:, None])[:, None, :] + rho[:, None, None] * (
         np.cos(th)[None, :, None] * e1[:, None, :] + np.sin(th)[None, :, None] * e2[:, None, :])
     X = geom.centres[:, None, :] + np.einsum("eij,ekj->eki", A, p)
@@ -136,6 +142,14 @@ def _shadow_raster(geom: ActorGeometry, centre_xy: np.ndarray) -> _Raster:
     for dark, idx in order:
         hull = cv2.convexHull((cells[idx].reshape(-1, 2) * (1 << _SHIFT)).astype(np.int32))
         cv2.fillConvexPoly(ras, hull, float(dark), lineType=cv2.LINE_8, shift=_SHIFT)
+    # contact shadow: parts touching the floor occlude the ambient light around them too
+    for dark, idx in order:
+        if dark < 0.9 * SHADOW_MAX:
+            continue
+        c = geom.centres[idx, :2].mean(axis=0)
+        grown = c + 1.5 * (pts[idx, :, :2].reshape(-1, 2) - c)
+        hull = cv2.convexHull((((grown - (centre_xy - _HALF)) / _RES) * (1 << _SHIFT)).astype(np.int32))
+        cv2.fillConvexPoly(ras, hull, SHADOW_MAX, lineType=cv2.LINE_8, shift=_SHIFT)
     ras = cv2.GaussianBlur(ras, (0, 0), 2.0)
     origin = centre_xy - _HALF
     ys, xs = np.nonzero(ras > 0.004)
@@ -200,7 +214,10 @@ class Renderer:
                 for s, idx in enumerate(geom.groups):
                     if ok[s]:
                         label = int(geom.labels[s]) if is_player else -1
-                        draws.append((float(depth[s]), cv2.convexHull(pts[idx].reshape(-1, 2)), label, cols[s]))
+                        hull = cv2.convexHull(pts[idx].reshape(-1, 2))[:, 0, :]
+                        # conservative: every pixel the silhouette touches (hull ⊕ the pixel square)
+                        grown = cv2.convexHull((hull[:, None, :] + _PIXEL_SQUARE[None]).reshape(-1, 2))
+                        draws.append((float(depth[s]), grown, label, cols[s]))
             draws.sort(key=lambda d: -d[0])
             for _, hull, label, col in draws:
                 cv2.fillConvexPoly(lab, hull, label, lineType=cv2.LINE_8, shift=_SHIFT)

@@ -209,6 +209,22 @@ class World:
         """The phase name of every frame."""
         return list(self._phases)
 
+    def truth_present(self) -> np.ndarray:
+        """(F,) bool: the player is in the scene (cheap, no rendering)."""
+        return self._present.copy()
+
+    def truth_in_volume(self) -> np.ndarray:
+        """(F,) bool: the player is wholly inside the play volume (cheap, no rendering)."""
+        return self._in_volume.copy()
+
+    def truth_camera_dark(self) -> np.ndarray:
+        """(F, C) bool: which cameras are dark in each frame (cheap, no rendering)."""
+        return np.array([self._scn.dark(i) for i in range(self.n_frames)], bool).reshape(self.n_frames, -1)
+
+    def truth_events(self) -> list[tuple[str, ...]]:
+        """The scenario's events of every frame (cheap, no rendering)."""
+        return [self._scn.events(i) for i in range(self.n_frames)]
+
     # --- rendering ------------------------------------------------------------------------
     @property
     def renderer(self) -> Renderer:
