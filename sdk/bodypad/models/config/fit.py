@@ -21,6 +21,7 @@ class FitConfig(StrictModel):
     """Thresholds of the hierarchical fitter (head → torso → shoulders → arms; hips → legs)."""
 
     min_voxels: int = Field(default=200, ge=1, description="Fewer occupied voxels than this: no player (state 'empty').")
+    max_points: int = Field(default=40000, ge=500, description="Hulls with more voxels are fitted on an even subsample of about this many (speed); every voxel is still labelled.")
     # --- initialisation (METHOD §4, §5.2–5.3 init) ---
     min_stature_m: float = Field(default=1.0, gt=0, description="Initialise only when the voxel bounding box is at least this tall, metres.")
     max_stature_m: float = Field(default=2.3, gt=0, description="… and at most this tall, metres.")
@@ -34,7 +35,7 @@ class FitConfig(StrictModel):
     # --- head (§5.2) ---
     head_step_mode: Literal["centroid", "count_ratio", "paper"] = Field(
         default="centroid", description="Reading of the garbled head step d_m (see METHOD §5.2).")
-    head_iterations: int = Field(default=3, ge=1, description="Head sphere steps per frame (the paper: 1).")
+    head_iterations: int = Field(default=5, ge=1, description="Head sphere steps per frame (the paper: 1).")
     head_relocate_mode: Literal["keep_length", "paper"] = Field(
         default="keep_length", description="Reading of the head relocation distance d_rl (METHOD §5.2).")
     # --- torso (§5.3) ---
@@ -43,7 +44,7 @@ class FitConfig(StrictModel):
     torso_bottom_margin: float = Field(default=0.06, ge=0, le=0.2, description="Torso voxels extend this far below the pelvis (the hips), as a fraction of the stature.")
     orientation_smoothing: float = Field(default=0.5, ge=0, lt=1, description="Weight of the previous frame in the torso's left-right direction.")
     # --- shoulders (§5.4) ---
-    shoulder_kmeans_weight: float = Field(default=0.3, ge=0, le=1, description="Weight of the k-means shoulder estimate against the rigid one from the torso frame.")
+    shoulder_kmeans_weight: float = Field(default=0.0, ge=0, le=1, description="Weight of the k-means shoulder estimate against the rigid one from the torso frame.")
     shoulder_max_jump_m: float = Field(default=0.08, gt=0, description="A shoulder moving further than this in one frame takes the neck's displacement instead, metres.")
     shoulder_min_separation_m: float = Field(default=0.2, gt=0, description="Shoulders closer than this are pushed apart, metres.")
     outer_cylinder_margin_m: float = Field(default=0.12, gt=0, description="The outer cylinder's radius exceeds the torso's by this, metres.")
@@ -52,8 +53,11 @@ class FitConfig(StrictModel):
     limb_mode: Literal["tracked", "paper"] = Field(
         default="tracked", description="Where the first sphere of each limb segment goes: along last frame's direction ('tracked') or the paper's fixed placement.")
     sphere_margin: float = Field(default=1.3, gt=0.5, le=3, description="Tracked spheres' radius, in half segment lengths.")
+    end_from_extremity: bool = Field(default=False, description="Place hands and feet from the limb's extremity (fingertips, sole) less the hand length / ankle height, then the middle joint by two-bone IK (beyond the paper).")
     max_joint_speed_m_s: float = Field(default=6.0, gt=0, description="A joint moving faster than this is an impossible jump: the previous displacement is applied instead, m/s.")
     max_elbow_flexion_deg: float = Field(default=165.0, gt=0, le=180, description="Joint limit of elbow and knee flexion, degrees.")
     # --- track state ---
+    recheck_every: int = Field(default=5, ge=1, description="Every this many frames the upright-stance initialiser is run beside the track…")
+    recheck_distance_m: float = Field(default=0.12, gt=0, description="… and when its head is further than this from the tracked head, the track is re-initialised, metres.")
     lost_after_frames: int = Field(default=3, ge=1, description="Frames of failed validation before the track is declared lost and re-initialised.")
     min_torso_fill: float = Field(default=0.35, gt=0, le=1, description="Torso cylinder must be at least this full of voxels to count as tracked.")

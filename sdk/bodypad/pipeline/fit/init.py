@@ -33,11 +33,15 @@ class InitGuess:
     pelvis: np.ndarray
 
 
-def initial_guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None = None) -> InitGuess | None:
+def initial_guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None = None, *,
+                  stature_tolerance: float = 0.1) -> InitGuess | None:
     """An :class:`InitGuess` from the (M, 3) voxel centres, or None when the stance is not upright.
 
     ``model``: an already learnt body (re-initialisation) — its stature is
-    kept when the bounding box agrees with it within 10 %.
+    kept when the bounding box agrees with it within ``stature_tolerance``
+    (a fraction); with a smaller tolerance (the tracker's periodic check)
+    a box of another height (an arm raised above the head, a bow) is no
+    upright stance at all and gives None.
     """
     z = pts[:, 2]
     zmin, zmax = float(z.min()), float(z.max())
@@ -45,8 +49,11 @@ def initial_guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None = 
     if not (config.min_stature_m <= height <= config.max_stature_m):
         return None
     L = height
-    if model is not None and abs(height - model.stature) < 0.1 * model.stature:
-        L = model.stature
+    if model is not None:
+        if abs(height - model.stature) < stature_tolerance * model.stature:
+            L = model.stature
+        elif stature_tolerance < 0.1:
+            return None
     r_head = L / 16
     top = z >= zmax - 2 * r_head
     head, n = centroid(pts, top)

@@ -10,10 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import centroid, in_sphere, kmeans2, project_onto_plane, unit
+from bodypad.pipeline.fit.geometry import axis_coords, centroid, in_sphere, kmeans2, project_onto_plane, unit
 
 __all__ = ["segment_dist2", "assign_to_limbs", "init_shoulder", "kmeans_roots", "validate_roots",
-           "LimbFit", "fit_limb"]
+           "LimbFit", "fit_limb", "two_bone", "extremity"]
 
 
 def segment_dist2(pts: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -144,7 +144,7 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
              L1: float, L2: float, R1: float, R2: float, offset: float,
              prev_dirs: tuple[np.ndarray, np.ndarray] | None, mode: str = "tracked",
              sphere_margin: float = 1.3, refine_fraction: float = 0.35, refine_iterations: int = 2,
-             end_recentre: bool = False) -> LimbFit:
+             end_recentre: bool = False, end_offset: float | None = None, extremity_radius: float = 0.07) -> LimbFit:
     """The sphere steps of METHOD §5.4 for one limb (arm or leg).
 
     ``pts`` (N, 3): the voxels this limb may use (the returned masks index
@@ -196,8 +196,47 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
         end_c, n_end = _grow_centroid(pts, pool, end, R2, 3 * R2)
         d_lo = unit(end_c - mid, fallback=d_lo)
         end = mid + d_lo * L2
+    if end_offset is not None:
+        # beyond the paper: the end from the extremity of the segment's voxels (the fingertips, the sole)
+        # less the hand length / ankle height, then both joints by two-bone IK with the lengths held
+        tip = extremity(pts[pool], mid, d_lo, radius=extremity_radius, max_reach=L2 + end_offset + 0.1)
+        if tip is not None and 0.6 * L2 <= tip - end_offset <= 1.3 * L2:
+            mid, end = two_bone(root, mid + d_lo * (tip - end_offset), mid, L1, L2)
     lower = pool & _seg_mask(pts, mid, end, 1.8 * R2)
     return LimbFit(mid, end, n_mid, n_end, upper, lower)
+
+
+def two_bone(root: np.ndarray, end: np.ndarray, hint_mid: np.ndarray, L1: float, L2: float) -> tuple[np.ndarray, np.ndarray]:
+    """Two-bone inverse kinematics: (mid, end) with |root→mid| = L1, |mid→end| = L2.
+
+    ``end`` is pulled onto the reachable shell; the middle joint bends
+    towards ``hint_mid`` (the data's estimate) in the plane it makes with
+    the root→end line.
+    """
+    d = end - root
+    dist = float(np.linalg.norm(d))
+    axis = unit(d, fallback=unit(hint_mid - root))
+    dist = float(np.clip(dist, abs(L1 - L2) + 1e-3, L1 + L2 - 1e-4))
+    e = root + axis * dist
+    a = (L1 * L1 - L2 * L2 + dist * dist) / (2 * dist)
+    h = float(np.sqrt(max(L1 * L1 - a * a, 0.0)))
+    perp = project_onto_plane(hint_mid - root, axis)
+    if float(np.linalg.norm(perp)) < 1e-6:
+        return root + axis * L1, root + axis * (L1 + L2) if dist > L1 + L2 - 1e-3 else e
+    return root + axis * a + unit(perp) * h, e
+
+
+def extremity(pts: np.ndarray, origin: np.ndarray, direction: np.ndarray, *, radius: float,
+              max_reach: float, min_voxels: int = 3) -> float | None:
+    """How far the voxels reach from ``origin`` along unit ``direction`` (metres), within ``radius`` of that line.
+
+    The 98th percentile of the projections, so a stray voxel does not count. None when too few.
+    """
+    s, r2 = axis_coords(pts, origin, direction)
+    m = (s > 0) & (s <= max_reach) & (r2 <= radius * radius)
+    if int(m.sum()) < min_voxels:
+        return None
+    return float(np.percentile(s[m], 98))
 
 
 def _seg_mask(pts: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:

@@ -69,29 +69,28 @@ def track_head(pts: np.ndarray, free: np.ndarray, prev: np.ndarray, radius: floa
 
 
 def validate_head(head: np.ndarray, prev_head: np.ndarray, cs: np.ndarray, prev_cs: np.ndarray, *,
-                  mode: str = "keep_length") -> tuple[np.ndarray, bool]:
+                  mode: str = "keep_length", tolerance: float = 0.02) -> tuple[np.ndarray, bool]:
     """Spine-direction validation and relocation of the head (METHOD §5.2).
 
     V_s = C_h − C_s, V_sp the previous spine. If the head's displacement
-    (relative to the torso centre's) runs against V_s, the head sank into
-    the torso: relocate it along V̂_s. ``mode`` "keep_length" uses
-    d_rl = V_sp·V̂_s; "paper" uses the literal d_rl = d_s − d_c with
-    d_c = (V_s − V_sp)·V̂_s. Returns (head, relocated).
+    runs against V_s (negative dot product, the paper's test) and the spine
+    got shorter by more than ``tolerance`` metres, the head sank into the
+    torso: relocate it along V̂_s. ``mode`` "keep_length" uses
+    d_rl = |V_sp|; "paper" uses the literal d_rl = d_s − d_c with
+    d_s = V_sp·V̂_s and d_c = (V_s − V_sp)·V̂_s. Returns (head, relocated).
     """
     vs = head - cs
     vsp = prev_head - prev_cs
-    disp = (head - prev_head) - (cs - prev_cs)
+    disp = head - prev_head
     vhat = unit(vs)
-    if float(np.dot(vs, disp)) >= 0 or float(np.linalg.norm(disp)) < 1e-3:
+    shorter = float(np.linalg.norm(vsp)) - float(np.linalg.norm(vs))
+    if float(np.dot(vs, disp)) >= 0 or shorter <= tolerance:
         return head, False
-    ds = float(np.dot(vsp, vhat))
     if mode == "paper":
-        dc = float(np.dot(vs - vsp, vhat))
-        drl = ds - dc
+        ds = float(np.dot(vsp, vhat))
+        drl = ds - float(np.dot(vs - vsp, vhat))
     else:
-        drl = ds
-    if drl <= float(np.dot(vs, vhat)):
-        return head, False
+        drl = float(np.linalg.norm(vsp))
     return cs + vhat * drl, True
 
 

@@ -69,12 +69,15 @@ class Tracker:
         self.model: BodyModel | None = None
         self._state: _State | None = None
         self._bad = 0
+        self._frame = 0
+        self._stride = 1
 
     def reset(self) -> None:
         """Forget the player: the next hull initialises a new body model."""
         self.model = None
         self._state = None
         self._bad = 0
+        self._frame = 0
 
     # ------------------------------------------------------------------ API
     def update(self, hull: Hull, t: float) -> FitResult:
@@ -96,7 +99,22 @@ class Tracker:
             if st is None:
                 return FitResult(False, nan, np.zeros(NJ), np.full(m, -1, np.int8), "lost")
             self._state = st
-        joints, conf, labels, ok = self._fit(pts, t)
+        elif self._frame % self.config.recheck_every == 0:
+            # beyond the paper: while the player stands upright, the upright-stance guess must agree with the track
+            g = initial_guess(pts, self.config, self.model, stature_tolerance=0.04)
+            if g is not None and np.linalg.norm(g.head - self._state.joints[J["head"]]) > self.config.recheck_distance_m:
+                log.debug("track disagrees with the upright stance by %.2f m: re-initialising",
+                          float(np.linalg.norm(g.head - self._state.joints[J["head"]])))
+                st = self._initialise(pts, t)
+                if st is not None:
+                    self._state = st
+        self._frame += 1
+        stride = max(1, -(-m // self.config.max_points))
+        self._stride = stride
+        sub = pts[::stride] if stride > 1 else pts
+        joints, conf, sub_labels, ok = self._fit(sub, t)
+        # voxels are in grid order, so a skipped voxel takes the label of the kept one just before it
+        labels = sub_labels[np.arange(m) // stride] if stride > 1 else sub_labels
         if not ok:
             self._bad += 1
             if self._bad >= self.config.lost_after_frames:
@@ -165,9 +183,11 @@ class Tracker:
         # 5.1 global tracking cube
         cs, ncube = ts.mean_shift_cube(pts, st.cs, md.torso_r, iterations=cfg.cube_iterations)
         # 5.2 head
-        head, nh = ts.track_head(pts, free, prev[J_["head"]], md.head_r, st.head_count,
+        start = prev[J_["head"]] + (st.disp[J_["head"]] if not st.fresh else 0.0)
+        head, nh = ts.track_head(pts, free, start, md.head_r, st.head_count,
                                  mode=cfg.head_step_mode, iterations=cfg.head_iterations)
-        head, relocated = ts.validate_head(head, prev[J_["head"]], cs, st.cs, mode=cfg.head_relocate_mode)
+        prev_cs = st.cs
+        head, relocated = ts.validate_head(head, prev[J_["head"]], cs, prev_cs, mode=cfg.head_relocate_mode)
         hmask = in_sphere(pts, head, md.head_r)
         nh = int(hmask.sum())
         labels[hmask] = PART_INDEX["head"]
@@ -195,7 +215,7 @@ class Tracker:
         tmask |= nmask
         labels[tmask] = PART_INDEX["torso"]
         free &= ~tmask
-        expected = np.pi * hw * hd * md.torso_length.value / self.grid.voxel_m ** 3
+        expected = np.pi * hw * hd * md.torso_length.value / self.grid.voxel_m ** 3 / self._stride
         fill = float(tmask.sum()) / max(expected, 1.0)
 
         joints = np.empty((NJ, 3))
@@ -212,7 +232,7 @@ class Tracker:
         outer = free & (s_ax >= 0) & (s_ax <= 0.6 * md.torso_length.value) & (r2 <= r_out * r_out)
         km = lb.kmeans_roots(pts, outer, neck, axis_down, prev[sh_idx] if not st.fresh else rigid,
                              distance=md.shoulder_lateral.value, drop=md.shoulder_drop.value,
-                             min_voxels=cfg.kmeans_min_voxels)
+                             min_voxels=max(2, cfg.kmeans_min_voxels // self._stride))
         sh = rigid if km is None else (1 - cfg.shoulder_kmeans_weight) * rigid + cfg.shoulder_kmeans_weight * km
         if not st.fresh:
             sh, _ = lb.validate_roots(sh, prev[sh_idx], neck - prev[J_["neck"]],
@@ -225,7 +245,7 @@ class Tracker:
         self._fit_limbs(pts, free, labels, joints, conf, prev, lat, axis_down, st)
 
         if not st.fresh:
-            self._constrain(joints, conf, prev, cs - st.cs, t - st.t)
+            self._constrain(joints, conf, prev, cs - prev_cs, t - st.t)
         ok = fill >= cfg.min_torso_fill and nh > 0 and bool(np.all(np.isfinite(joints)))
         # carry
         st.disp = joints - prev
@@ -264,11 +284,13 @@ class Tracker:
                 offset = R1
             prev_dirs = st.dirs.get(name) if not st.fresh else None
             fit = lb.fit_limb(pts[sel], root, out_dir, L1=L1, L2=L2, R1=R1, R2=R2, offset=offset,
-                              prev_dirs=prev_dirs, mode=cfg.limb_mode, sphere_margin=cfg.sphere_margin)
+                              prev_dirs=prev_dirs, mode=cfg.limb_mode, sphere_margin=cfg.sphere_margin,
+                              end_offset=(md.hand_length if name.endswith("arm") else md.ankle_height)
+                              if cfg.end_from_extremity else None)
             joints[J[mname]] = fit.mid
             joints[J[e]] = fit.end
-            exp1 = np.pi * R1 * R1 * 2 * R1 / self.grid.voxel_m ** 3
-            exp2 = np.pi * R2 * R2 * 2 * R2 / self.grid.voxel_m ** 3
+            exp1 = np.pi * R1 * R1 * 2 * R1 / self.grid.voxel_m ** 3 / self._stride
+            exp2 = np.pi * R2 * R2 * 2 * R2 / self.grid.voxel_m ** 3 / self._stride
             conf[J[mname]] = min(1.0, fit.n_mid / max(exp1, 1.0))
             conf[J[e]] = min(1.0, fit.n_end / max(exp2, 1.0))
             up_i, lo_i = (PART_INDEX[f"{name.split('_')[0]}_upper_{name.split('_')[1]}"],
