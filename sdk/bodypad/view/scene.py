@@ -69,12 +69,13 @@ def _floor(img: np.ndarray, proj: ObliqueProjection, lo: np.ndarray, hi: np.ndar
 
 def scene_panel(centres: np.ndarray | None, joints: np.ndarray | None, *, size: tuple[int, int],
                 lo: np.ndarray, hi: np.ndarray, voxel_m: float = 0.02, labels: np.ndarray | None = None,
-                azimuth_deg: float = 35.0, elevation_deg: float = 22.0) -> np.ndarray:
+                azimuth_deg: float = 35.0, elevation_deg: float = 22.0, label: str = "voxels + skeleton") -> np.ndarray:
     """The 3D panel, (height, width, 3) uint8 BGR.
 
     ``centres`` (M, 3) voxel centres, metres, world (or None); ``labels`` (M,)
     int part labels (-1 = unlabelled) for colouring; ``joints`` (15, 3)
     metres, world (NaN rows skipped). ``lo``/``hi`` bound the play volume.
+    ``label`` is written top left.
     """
     w, h = size
     img = np.full((h, w, 3), 18, np.uint8)
@@ -111,5 +112,5 @@ def scene_panel(centres: np.ndarray | None, joints: np.ndarray | None, *, size: 
                              edge_colour(a, b), 3, cv2.LINE_AA)
             for i in np.flatnonzero(ok):
                 cv2.circle(img, tuple(np.round(uv[i]).astype(int)), 4, (255, 255, 255), -1, cv2.LINE_AA)
-    cv2.putText(img, "voxels + skeleton", (8, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (200, 200, 200), 1, cv2.LINE_AA)
+    cv2.putText(img, label, (8, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (200, 200, 200), 1, cv2.LINE_AA)
     return img
