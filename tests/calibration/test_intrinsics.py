@@ -36,6 +36,13 @@ def test_focal_length_and_principal_point_are_recovered(scene):
         assert np.sqrt(np.mean(np.sum((v.reprojected - v.corners) ** 2, axis=1))) == pytest.approx(v.rms_px)
 
 
+def test_k3_is_fitted_only_from_many_well_spread_views(scene):
+    cam, images = scene
+    assert calibrate_intrinsics(images, BOARD).camera.distortions[4] != 0.0  # 12 views across the image
+    assert calibrate_intrinsics(images[:6], BOARD).camera.distortions[4] == 0.0
+    assert calibrate_intrinsics(images[:6], BOARD, fix_k3=False).camera.distortions[4] != 0.0
+
+
 def test_either_order_of_the_counts_finds_the_same_board(scene):
     cam, images = scene
     a = calibrate_intrinsics(images[:6], BOARD)

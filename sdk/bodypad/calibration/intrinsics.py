@@ -22,12 +22,16 @@ from bodypad.calibration.board import Board, detect_corners
 from bodypad.errors import BodypadInputError
 from bodypad.models.camera import CameraSpec
 
-__all__ = ["ViewResult", "IntrinsicsResult", "calibrate_intrinsics", "calibrate_from_corners", "coverage", "MIN_VIEWS"]
+__all__ = ["ViewResult", "IntrinsicsResult", "calibrate_intrinsics", "calibrate_from_corners", "coverage", "MIN_VIEWS",
+           "K3_MIN_VIEWS"]
 
 log = logging.getLogger(__name__)
 
 MIN_VIEWS = 3
 """Fewest accepted board views a calibration is made from."""
+
+K3_MIN_VIEWS = 12
+"""Fewest board views for which k3 is fitted by default."""
 
 
 @dataclass(frozen=True)
@@ -87,7 +91,7 @@ def calibrate_intrinsics(
     min_views: int = MIN_VIEWS,
     outlier_factor: float = 3.0,
     outlier_floor_px: float = 1.0,
-    fix_k3: bool = False,
+    fix_k3: bool | None = None,
 ) -> IntrinsicsResult:
     """Calibrate one camera's intrinsics from checkerboard images.
 
@@ -108,7 +112,12 @@ def calibrate_intrinsics(
         A view is dropped (and the camera refitted) while its RMS error exceeds
         both ``outlier_factor`` × the median view's and ``outlier_floor_px``.
     fix_k3:
-        Fit k1, k2, p1, p2 only (k3 = 0): steadier with few or central views.
+        True: fit k1, k2, p1, p2 only (k3 = 0); False: fit k3 too; None (the
+        default): fit k3 only with at least :data:`K3_MIN_VIEWS` views covering
+        at least 3/4 of the image — with fewer, k3 is unconstrained where the
+        board never was and makes absurd distortion at the image corners (the
+        Pose2Sim demo's cam03 from 7 views: 12 % at the corners with k3, 1 %
+        without; the Qualisys calibration says 0.5 %).
 
     Returns
     -------
@@ -145,7 +154,7 @@ def calibrate_from_corners(
     min_views: int = MIN_VIEWS,
     outlier_factor: float = 3.0,
     outlier_floor_px: float = 1.0,
-    fix_k3: bool = False,
+    fix_k3: bool | None = None,
 ) -> IntrinsicsResult:
     """:func:`calibrate_intrinsics` from already detected corners.
 
@@ -158,6 +167,11 @@ def calibrate_from_corners(
     found = [(i, c) for i, c in enumerate(corners) if c is not None]
     active = [i for i, _ in found]
     by_view = dict(found)
+    if fix_k3 is None:
+        cov_all = coverage([c for _, c in found], size)
+        fix_k3 = not (len(found) >= K3_MIN_VIEWS and cov_all >= 0.75)
+        log.info("camera %r: %s k3 (%d views, coverage %.0f%%)", name, "fixing" if fix_k3 else "fitting",
+                 len(found), 100 * cov_all)
     flags = cv2.CALIB_FIX_K3 if fix_k3 else 0
     obj = board.object_points().astype(np.float32)
     rejected: dict[int, str] = {}

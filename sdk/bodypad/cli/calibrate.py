@@ -32,7 +32,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                     help="for videos: use one frame every SECONDS (default 0.5)")
     _board_args(pi)
     pi.add_argument("--camera", default="cam_01", help="the camera's name in the rig file (default cam_01)")
-    pi.add_argument("--fix-k3", action="store_true", help="fit k1, k2, p1, p2 only (steadier with few views)")
+    pi.add_argument("--k3", choices=("auto", "fit", "fix"), default="auto",
+                    help="fit the k3 distortion term: auto = only with ≥ 12 views covering ¾ of the image (default)")
     _out_args(pi)
     pi.set_defaults(func=run_intrinsics)
 
@@ -108,7 +109,7 @@ def run_intrinsics(args: argparse.Namespace) -> int:
     if size is None:
         raise BodypadInputError("no frames in the given files", field="--images", expected="images or video frames",
                                 got="none")
-    result = calibrate_from_corners(corners, size, board, name=args.camera, fix_k3=args.fix_k3, sources=labels)
+    result = calibrate_from_corners(corners, size, board, name=args.camera, fix_k3={"auto": None, "fit": False, "fix": True}[args.k3], sources=labels)
     save_rig(Rig(cameras=[result.camera], metadata={"calibration": "intrinsics", "board": args.board,
                                                       "square_m": args.square}), args.out)
     written = write_intrinsics_report(result, thumbs, _report_dir(args))
