@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
@@ -67,6 +67,7 @@ class CarveStats:
     incremental_frames: int = 0
     full_frames: int = 0
     resets: int = 0
+    auto_choices: dict[str, int] = field(default_factory=lambda: {"incremental": 0, "full": 0})
 
 
 class Carver:
@@ -81,17 +82,24 @@ class Carver:
     config:
         ``CarveConfig``: tolerance, min_views, memory limit, path choice.
 
+    lut:
+        Tables already built for the same cameras and grid (shared, read-only), e.g. by another carver.
+
     Raises :class:`bodypad.errors.ResourceLimitError` at construction when
     the tables would exceed ``config.max_memory_mb``.
     """
 
-    def __init__(self, cameras: CameraGroup, grid: VoxelGridSpec, config: CarveConfig | None = None) -> None:
+    def __init__(self, cameras: CameraGroup, grid: VoxelGridSpec, config: CarveConfig | None = None, *,
+                 lut: CarveLUT | None = None) -> None:
         self.cameras = cameras
         self.grid = grid
         self.config = config if config is not None else CarveConfig()
         if len(cameras) > 100:
             raise BodypadInputError("too many cameras for the carver", expected="at most 100", got=str(len(cameras)))
-        self.lut: CarveLUT = build_lut(cameras, grid, max_memory_mb=self.config.max_memory_mb)
+        if lut is not None and (lut.grid != grid or len(lut.tables) != len(cameras)):
+            raise BodypadInputError("the given carving tables were built for another grid or rig", field="lut")
+        self.lut: CarveLUT = lut if lut is not None else build_lut(cameras, grid,
+                                                                   max_memory_mb=self.config.max_memory_mb)
         n = self.lut.n_ids
         self._count = np.zeros(n, np.int8)
         self._thr = np.zeros(n, np.int8)
@@ -130,6 +138,7 @@ class Carver:
             choice = self._chooser.choose(frame=self.stats.frames, changed_pixels=changed,
                                           hull_size=len(self._hull_ids), full_voted=self._last_voted,
                                           mean_list=self._mean_list)
+            self.stats.auto_choices[choice] += 1
         updates = 0
         if choice == "incremental":
             updates = self._incremental(ms, self._changes(ms))

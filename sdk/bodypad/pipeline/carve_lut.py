@@ -27,7 +27,6 @@ Tables
   cell's seen voxel centres, ordered so that the rectangle's pixel sum is
   ``I[0] - I[1] - I[2] + I[3]`` (all four equal, sum 0, when the camera
   sees none of the cell).
-- ``packed`` (N,) uint32: each id's (i, j, k), 10 bits an axis.
 """
 
 from __future__ import annotations
@@ -51,8 +50,6 @@ BLOCK_BITS = 3
 BLOCK = 1 << BLOCK_BITS  # voxels per block edge
 LEVELS = (3, 2)  # coarse-to-fine levels with rectangles: cells of 8³ then 4³ voxels (measured best)
 _CHUNK = 1 << 14  # voxels projected at a time: small enough for the temporaries to stay in cache (measured 10× faster than 2²⁰)
-_AXIS_BITS = 10  # packed (i, j, k) per voxel: 10 bits an axis, grids up to 1024 voxels a side
-_AXIS_MASK = (1 << _AXIS_BITS) - 1
 
 
 def _morton_table() -> np.ndarray:
@@ -89,6 +86,17 @@ def ids_to_ijk(ids: np.ndarray, blocks: tuple[int, int, int]) -> np.ndarray:
     return out
 
 
+def _project_uv(cam: Camera, centres: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(N, 3) world points → (seen (N,) bool, u (N,) int64, v (N,) int64): the one rounding rule."""
+    uv = cam.project(centres)
+    with np.errstate(invalid="ignore"):
+        ok = cam.in_image(uv) & np.isfinite(uv).all(axis=1)
+    uv = np.where(ok[:, None], uv, 0.0)
+    u = np.floor(uv[:, 0] + 0.5).astype(np.int64)
+    v = np.floor(uv[:, 1] + 0.5).astype(np.int64)
+    return ok, u, v
+
+
 def project_pixels(cam: Camera, centres: np.ndarray) -> np.ndarray:
     """(N, 3) world points, metres → (N,) int64 flat pixel ``v * W + u``, or ``W * H`` if unseen.
 
@@ -96,14 +104,8 @@ def project_pixels(cam: Camera, centres: np.ndarray) -> np.ndarray:
     a point is seen when in front of the camera and its pixel is in the image.
     """
     w, h = cam.size
-    uv = cam.project(centres)
-    with np.errstate(invalid="ignore"):
-        ok = cam.in_image(uv) & np.isfinite(uv).all(axis=1)
-    u = np.floor(uv[:, 0] + 0.5)
-    v = np.floor(uv[:, 1] + 0.5)
-    out = np.full(len(centres), w * h, np.int64)
-    out[ok] = v[ok].astype(np.int64) * w + u[ok].astype(np.int64)
-    return out
+    ok, u, v = _project_uv(cam, centres)
+    return np.where(ok, v * w + u, w * h)
 
 
 @dataclass
@@ -134,28 +136,31 @@ class CarveLUT:
     integral_size: int
     tables: list[CameraTable]
     corners: dict[int, np.ndarray]
-    packed: np.ndarray | None
     build_s: float
     extra: dict[str, float] = field(default_factory=dict)
+    _origin: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
 
     @property
     def nbytes(self) -> int:
-        return (self.pix.nbytes + sum(t.nbytes for t in self.tables) + sum(c.nbytes for c in self.corners.values())
-                + (0 if self.packed is None else self.packed.nbytes))
+        return self.pix.nbytes + sum(t.nbytes for t in self.tables) + sum(c.nbytes for c in self.corners.values())
 
     @property
     def mb(self) -> float:
         return self.nbytes / 1e6
 
     def ijk_T(self, ids: np.ndarray) -> np.ndarray:
-        """(M,) internal ids → (3, M) int32 grid indices (rows i, j, k)."""
-        if self.packed is None:
-            return np.ascontiguousarray(ids_to_ijk(ids, self.blocks).T)
-        p = self.packed[ids]
+        """(M,) internal ids → (3, M) int32 grid indices (rows i, j, k), from small per-block tables."""
+        if self._origin is None:
+            nb = int(np.prod(self.blocks))
+            org = np.stack(np.unravel_index(np.arange(nb), self.blocks)).astype(np.int32) * BLOCK
+            self._origin = (np.ascontiguousarray(org), np.ascontiguousarray(_LOCAL.T))
+        org, loc = self._origin
+        ids = np.asarray(ids)
+        b = ids >> (3 * BLOCK_BITS)
+        lo = ids & (BLOCK**3 - 1)
         out = np.empty((3, len(ids)), np.int32)
-        np.bitwise_and(p, _AXIS_MASK, out=out[0], casting="unsafe")
-        np.bitwise_and(p >> _AXIS_BITS, _AXIS_MASK, out=out[1], casting="unsafe")
-        np.right_shift(p, 2 * _AXIS_BITS, out=out[2], casting="unsafe")
+        for a in range(3):
+            np.add(org[a].take(b), loc[a].take(lo), out=out[a])
         return out
 
     def centres_T(self, ijk_T: np.ndarray) -> np.ndarray:
@@ -177,16 +182,16 @@ def estimate_lut_mb(grid: VoxelGridSpec, sizes: list[tuple[int, int]]) -> float:
     """
     n = int(np.prod(padded_blocks(grid.shape))) * BLOCK**3
     per_cam = [8 * n + 4 * (w * h + 1) + sum(16 * (n >> (3 * lv)) for lv in LEVELS) for w, h in sizes]
-    state = 6 * n + sum(n >> (3 * lv) for lv in LEVELS)  # packed (i, j, k) uint32, count and thr int8
+    state = 2 * n + sum(n >> (3 * lv) for lv in LEVELS)  # count and thr (int8), cell thresholds
     return (sum(per_cam) + state) / 1e6
 
 
-def _cell_corners(u: np.ndarray, v: np.ndarray, seen: np.ndarray, w1: int, base: int) -> dict[int, np.ndarray]:
-    """Per level in LEVELS: (4, cells) int32 integral-image corners of each cell's rectangle of seen centres."""
-    big = np.int32(2**15 - 1)
+def _cell_corners(u: np.ndarray, v: np.ndarray, seen: np.ndarray, w1: int, base: int,
+                  out: dict[int, np.ndarray], c: int, first: int) -> None:
+    """Write the integral-image corners of the cells of ids ``first …`` (one chunk) into ``out[lv][:, c]``."""
+    big = 2**30
     u0, v0 = np.where(seen, u, big), np.where(seen, v, big)
     u1, v1 = np.where(seen, u, -1), np.where(seen, v, -1)
-    out = {}
     done = 0
     for lv in sorted(LEVELS):
         g = 1 << (3 * (lv - done))
@@ -194,12 +199,11 @@ def _cell_corners(u: np.ndarray, v: np.ndarray, seen: np.ndarray, w1: int, base:
         u1, v1 = u1.reshape(-1, g).max(axis=1), v1.reshape(-1, g).max(axis=1)
         done = lv
         none = u1 < 0
-        a0, a1 = u0.astype(np.int64), u1.astype(np.int64) + 1
-        b0, b1 = v0.astype(np.int64) * w1, (v1.astype(np.int64) + 1) * w1
-        cor = np.stack([b1 + a1, b0 + a1, b1 + a0, b0 + a0]) + base
+        b0, b1 = v0 * w1 + base, (v1 + 1) * w1 + base
+        cor = np.stack([b1 + u1 + 1, b0 + u1 + 1, b1 + u0, b0 + u0])
         cor[:, none] = base
-        out[lv] = cor.astype(np.int32)
-    return out
+        k = first >> (3 * lv)
+        out[lv][:, c, k:k + cor.shape[1]] = cor
 
 
 def build_lut(cameras: CameraGroup, grid: VoxelGridSpec, *, max_memory_mb: float) -> CarveLUT:
@@ -230,23 +234,20 @@ def build_lut(cameras: CameraGroup, grid: VoxelGridSpec, *, max_memory_mb: float
         raise ResourceLimitError("cameras' images too large together for the carving tables",
                                  expected="fewer than 2³¹ pixels in all", got=f"{sentinel} pixels")
     pix = np.empty((len(cameras), n), np.uint32)
-    packed = np.zeros(n, np.uint32) if max(grid.shape) <= _AXIS_MASK + 1 else None
-    for s in range(0, n, _CHUNK):
+    corners = {lv: np.empty((4, len(cameras), n >> (3 * lv)), np.int32) for lv in LEVELS}
+    for s in range(0, n, _CHUNK):  # _CHUNK is a multiple of the largest cell: cells never straddle chunks
         ids = np.arange(s, min(n, s + _CHUNK), dtype=np.int64)
         ijk = ids_to_ijk(ids, blocks)
         inside = (ijk < shape).all(axis=1)
         centres = grid.index_to_centre(ijk)
-        if packed is not None:
-            q = ijk.astype(np.uint32)
-            packed[s:s + len(ids)] = q[:, 0] | (q[:, 1] << _AXIS_BITS) | (q[:, 2] << 2 * _AXIS_BITS)
         for c, cam in enumerate(cameras):
-            p = project_pixels(cam, centres)
+            ok, u, v = _project_uv(cam, centres)
+            ok &= inside
             w, h = cam.size
-            ok = inside & (p < w * h)
-            pix[c, s:s + len(ids)] = np.where(ok, p + offsets[c], sentinel)
+            pix[c, s:s + len(ids)] = np.where(ok, v * w + u + offsets[c], sentinel)
+            _cell_corners(u, v, ok, w + 1, int(integral_offsets[c]), corners, c, s)
     t_proj = time.perf_counter() - t0
     tables = []
-    corners: dict[int, list[np.ndarray]] = {lv: [] for lv in LEVELS}
     for c, cam in enumerate(cameras):
         w, h = cam.size
         p = pix[c]
@@ -258,15 +259,11 @@ def build_lut(cameras: CameraGroup, grid: VoxelGridSpec, *, max_memory_mb: float
         del key
         indptr = np.zeros(w * h + 1, np.int32)
         np.cumsum(np.bincount(local, minlength=w * h), out=indptr[1:])
-        lp = p.astype(np.int64) - int(offsets[c])
-        for lv, cor in _cell_corners((lp % w).astype(np.int32), (lp // w).astype(np.int32), seen, w + 1,
-                                     int(integral_offsets[c])).items():
-            corners[lv].append(cor)
-        del lp, local
+        del local, seen
         tables.append(CameraTable(w, h, int(offsets[c]), int(integral_offsets[c]), indptr, voxels))
     build_s = time.perf_counter() - t0
     lut = CarveLUT(grid, blocks, n, pix, sentinel, int(integral_offsets[-1]), tables,
-                   {lv: np.stack(cs, axis=1) for lv, cs in corners.items()}, packed, build_s, {"project_s": t_proj})
+                   corners, build_s, {"project_s": t_proj})
     log.info("carving tables: %d voxels (%d padded ids), %d cameras, %.1f MB, built in %.2f s",
              grid.count, n, len(cameras), lut.mb, build_s)
     return lut
