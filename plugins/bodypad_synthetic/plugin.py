@@ -55,7 +55,9 @@ class SyntheticBackend(Backend):
             return None
         i = self._next
         t = i / self.fps
+        images = self._world.frame(i)
         if self.live:
+            # paced on the monotonic clock from the first frame on; a late frame is not waited for
             now = time.perf_counter()
             if self._t0 is None:
                 self._t0 = now - t
@@ -65,7 +67,6 @@ class SyntheticBackend(Backend):
                     time.sleep(timeout)
                     raise TimeoutError(f"no synthetic frame within {timeout} s")
                 time.sleep(wait)
-        images = self._world.frame(i)
         self._next += 1
         return FrameSet(index=i, t=t, images=tuple(images), arrival=time.perf_counter())
 

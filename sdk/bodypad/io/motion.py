@@ -366,8 +366,9 @@ def recentre_offsets(joints: np.ndarray, fps: float, *, centre: tuple[float, flo
     if np.max(np.linalg.norm(pel - mean, axis=1)) <= radius_m:
         track = np.broadcast_to(mean, (F, 2))
     else:
-        k = max(1, int(round(window_s * fps)))
-        pad = np.concatenate([np.repeat(pel[:1], k, 0), pel, np.repeat(pel[-1:], k, 0)])
+        k = min(max(1, int(round(window_s * fps))), F - 1)
+        # odd reflection at the ends keeps a steady walk centred there too
+        pad = np.concatenate([2 * pel[:1] - pel[k:0:-1], pel, 2 * pel[-1:] - pel[-2:-k - 2:-1]])
         c = np.cumsum(np.concatenate([np.zeros((1, 2)), pad]), axis=0)
         sm = (c[2 * k + 1:] - c[:-2 * k - 1]) / (2 * k + 1)
         track = sm[:F]

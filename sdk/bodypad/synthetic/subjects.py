@@ -39,12 +39,12 @@ class Subject:
     girth: float = 1.0
     shoulder_half_f: float = 0.105   # half the distance between the shoulder joint centres
     hip_half_f: float = 0.052        # half the distance between the hip joint centres
-    chest_half_width_f: float = 0.092
-    chest_half_depth_f: float = 0.064
-    waist_half_width_f: float = 0.080
-    waist_half_depth_f: float = 0.058
+    chest_half_width_f: float = 0.095
+    chest_half_depth_f: float = 0.070
+    waist_half_width_f: float = 0.085
+    waist_half_depth_f: float = 0.064
     hips_half_width_f: float = 0.098
-    hips_half_depth_f: float = 0.066
+    hips_half_depth_f: float = 0.070
     long_hair: bool = False
     loose_clothing: bool = False
     clothing_m: float = 0.0
@@ -116,9 +116,9 @@ SUBJECTS: dict[str, Subject] = {
     "woman": Subject(
         name="woman", stature_m=1.60, girth=0.94,
         shoulder_half_f=0.100, hip_half_f=0.056,
-        chest_half_width_f=0.088, chest_half_depth_f=0.068,
-        waist_half_width_f=0.072, waist_half_depth_f=0.054,
-        hips_half_width_f=0.106, hips_half_depth_f=0.070,
+        chest_half_width_f=0.090, chest_half_depth_f=0.070,
+        waist_half_width_f=0.080, waist_half_depth_f=0.060,
+        hips_half_width_f=0.112, hips_half_depth_f=0.078,
         long_hair=True, sleeves="short",
         colours={
             "skin": _SKIN_LIGHT, "hair": (30, 48, 74),

@@ -7,6 +7,8 @@ true label at any time. Dynamic holds move: ``walk`` walks a small loop
 in place by ±90° or ±180° while stepping, ``idle`` sways. A transition that
 moves the root more than 0.25 m or turns more than 45° steps while it
 moves; ``absent`` walks out of the play area and leaves the scene.
+Transitions are stretched where needed so that no joint peaks above
+4 m/s (a brisk human arm movement).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ __all__ = ["Timeline", "Segment"]
 _STRIDE_S = 1.1          # one gait cycle (two steps), seconds
 _WALK_RADIUS_M = 0.3
 _ABSENT_DISTANCE_M = 2.7
+_MAX_SPEED_M_S = 4.0     # peak joint speed in a transition
 
 
 @dataclass(frozen=True)
@@ -113,9 +116,13 @@ class Timeline:
                 q[P["root_x"]], q[P["root_y"]] = root
                 q[P["yaw"]] = cur_yaw
             if prev_end is not None and ph.transition_s > 0:
-                segs.append(Segment("transition", t, t + ph.transition_s, i, ph, prev_end, q, None,
+                # human pace: a minimum-jerk move peaks at 1.875 × its mean speed; keep joints under _MAX_SPEED
+                d = float(np.max(np.linalg.norm(forward_kinematics(q, subject) - forward_kinematics(prev_end, subject),
+                                                axis=1)))
+                dur = max(ph.transition_s, 1.875 * 1.3 * d / _MAX_SPEED_M_S)
+                segs.append(Segment("transition", t, t + dur, i, ph, prev_end, q, None,
                                     f"{prev_name}->{ph.name}", True))
-                t += ph.transition_s
+                t += dur
             sign = float(rng.choice([-1.0, 1.0]))
             hold = Segment("hold", t, t + ph.hold_s, i, ph, q, q, key_pose_label(ph.name), ph.name, present, sign)
             q_end = self._hold_params(hold, ph.hold_s)
