@@ -16,9 +16,15 @@ import argparse
 import glob
 from pathlib import Path
 
+from typing import TYPE_CHECKING
+
 import cv2
+import numpy as np
 
 from bodypad.errors import BodypadInputError
+
+if TYPE_CHECKING:
+    from bodypad.calibration.board import Board
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -147,8 +153,8 @@ def run_extrinsics(args: argparse.Namespace) -> int:
                                 expected="NAME=GLOB for each camera", got=f"none for {', '.join(missing)}")
     _check_every(args.every)
     videos = [len(per_cam[n]) == 1 and is_video(per_cam[n][0]) for n in names]
-    views: list[dict[int, object]] = []
-    thumbs: list[list[object]] = [[] for _ in names]
+    views: list[dict[int, np.ndarray | None]] = []
+    thumbs: list[list[np.ndarray | None]] = [[] for _ in names]
     sources: list[list[str]] = [[] for _ in names]
     if all(videos):  # videos recorded together: frame sets sampled every --every seconds
         for t, frames in iter_synced_views([per_cam[n][0] for n in names], every_s=args.every):
@@ -176,14 +182,16 @@ def run_extrinsics(args: argparse.Namespace) -> int:
     return 0
 
 
-def _read_image(path: str):
+def _read_image(path: str) -> np.ndarray:
     im = cv2.imread(path)
     if im is None:
         raise BodypadInputError("cannot read the image", file=path, expected="an image file", got="unreadable")
     return im
 
 
-def _detect_set(frames, board, names, labels, thumbs, sources, *, thorough: bool = True) -> dict[int, object]:
+def _detect_set(frames: list[np.ndarray], board: "Board", names: list[str], labels: list[str],
+                thumbs: list[list[np.ndarray | None]], sources: list[list[str]], *,
+                thorough: bool = True) -> dict[int, np.ndarray | None]:
     """One view: detect the board in each camera's frame; keep thumbnails and labels for the report.
 
     Video frame sets use the fast detector only (``thorough=False``): there are many of them.
@@ -191,7 +199,7 @@ def _detect_set(frames, board, names, labels, thumbs, sources, *, thorough: bool
     from bodypad.calibration import detect_corners
     from bodypad.calibration.report import thumbnail
 
-    view: dict[int, object] = {}
+    view: dict[int, np.ndarray | None] = {}
     for c, (im, label) in enumerate(zip(frames, labels)):
         pts = detect_corners(im, board, thorough=thorough)
         view[c] = pts
