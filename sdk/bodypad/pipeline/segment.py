@@ -243,7 +243,7 @@ class Segmenter:
         scale = image_scale(*v.work)  # type: ignore[misc]
         learning = v.learned < cfg.learn_frames or v.relight > 0
         feed = work
-        if cfg.gain_compensation and not learning and v.background is not None:
+        if cfg.gain_compensation and v.relight == 0 and v.background is not None:
             exclude = None
             if v.last is not None:
                 exclude = cv2.dilate(v.last, _disc(15 * scale)) > 0
@@ -252,6 +252,9 @@ class Segmenter:
                 v.gain = g
             if np.any(np.abs(v.gain - 1.0) > cfg.gain_tolerance):
                 feed = np.clip(work.astype(np.float32) / v.gain, 0, 255).astype(np.uint8)
+        if cfg.blur_px > 1:
+            k = cfg.blur_px | 1
+            feed = cv2.GaussianBlur(feed, (k, k), 0)
         fg = v.extractor.apply(feed, learning_rate=self._rate(v))
         if fg.dtype != np.uint8:
             fg = fg.astype(np.uint8) * 255

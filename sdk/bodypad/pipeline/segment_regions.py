@@ -47,6 +47,7 @@ def _kernel(d: float) -> np.ndarray | None:
     k = int(round(d))
     if k <= 1:
         return None
+    k |= 1  # odd, centred: an even kernel shifts the mask by a pixel
     return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
 
 
@@ -152,7 +153,8 @@ def player_mask(mask: np.ndarray, config: RegionConfig, scale: float = 1.0, *, c
             lut[r.label] = 255
         out = lut[labels]
     out = fill_small_holes(out, config.fill_holes_px2 * scale * scale)
-    k = _kernel(2 * config.dilate_px * scale + 1)
-    if k is not None:
-        out = cv2.dilate(out, k)
+    g = int(round(abs(config.grow_px)))  # pixels of this image, unscaled: the rim it fixes is one pixel at any size
+    if g >= 1:
+        k = cv2.getStructuringElement(cv2.MORPH_CROSS if g == 1 else cv2.MORPH_ELLIPSE, (2 * g + 1, 2 * g + 1))
+        out = cv2.dilate(out, k) if config.grow_px > 0 else cv2.erode(out, k)
     return out

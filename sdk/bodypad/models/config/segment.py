@@ -2,7 +2,7 @@
 
 Every threshold of background subtraction, shadow removal, cleanup and region
 merging lives here, with its unit. Pixel sizes are given for a 640×480 view
-and scale with the image (``*_px`` lengths by ``width / 640``, ``*_px2``
+and (except ``grow_px``) scale with the image (``*_px`` lengths by ``width / 640``, ``*_px2``
 areas by its square), so the same config works on 1080×1920 video.
 """
 
@@ -25,11 +25,11 @@ class ShadowConfig(StrictModel):
     """
 
     enabled: bool = Field(default=True, description="Remove shadow pixels from the foreground.")
-    min_ratio: float = Field(default=0.35, ge=0.0, le=1.0,
+    min_ratio: float = Field(default=0.5, ge=0.0, le=1.0,
                              description="Darkest shadow: brightness ratio I/B at least this (deeper = real object).")
     max_ratio: float = Field(default=0.97, ge=0.0, le=1.2,
                              description="Lightest shadow: brightness ratio I/B at most this.")
-    max_chroma: float = Field(default=0.07, ge=0.0, le=1.0,
+    max_chroma: float = Field(default=0.04, ge=0.0, le=1.0,
                               description="Largest chromaticity distortion |I − aB| / |B| a shadow may have.")
     min_background: float = Field(default=20.0, ge=0.0, le=255.0,
                                   description="Background darker than this (|B| / √3, grey levels) is never shadow-tested.")
@@ -38,7 +38,7 @@ class ShadowConfig(StrictModel):
 class RegionConfig(StrictModel):
     """Cleanup (morphology) and the paper's region merging."""
 
-    open_px: int = Field(default=3, ge=0, le=15,
+    open_px: int = Field(default=0, ge=0, le=15,
                          description="Morphological opening kernel (ellipse diameter, px); 0 = none. Removes speckle.")
     close_px: int = Field(default=5, ge=0, le=25,
                           description="Morphological closing kernel (ellipse diameter, px); 0 = none. Bridges cracks.")
@@ -62,9 +62,11 @@ class RegionConfig(StrictModel):
     fill_holes_px2: float = Field(default=150.0, ge=0,
                                   description="Enclosed background holes smaller than this are filled, px² "
                                               "(bigger ones, e.g. between arm and torso, are real).")
-    dilate_px: float = Field(default=0.0, ge=0, le=25,
-                             description="Grow the final mask by this much, px (a margin for calibration error "
-                                         "when carving; 0 = the silhouette as found).")
+    grow_px: float = Field(default=-1.0, ge=-3, le=25,
+                           description="Grow (> 0) or shrink (< 0) the final mask by this many pixels of the working "
+                                       "image (not scaled with its size): shrinking by "
+                                       "one pixel removes the mixed-colour rim an antialiased edge leaves outside "
+                                       "the body; growing gives carving a margin for calibration error.")
 
 
 class ClipBackgroundConfig(StrictModel):
@@ -97,8 +99,11 @@ class SegmentConfig(StrictModel):
     model_scale: float = Field(default=1.0, gt=0.1, le=1.0,
                                description="Run the background model at this fraction of the image size; the mask "
                                            "is upsampled back (speed against boundary accuracy).")
+    blur_px: int = Field(default=3, ge=0, le=15,
+                         description="Gaussian pre-blur kernel (odd, px; 0/1 = none) against sensor noise, "
+                                     "so the per-pixel test can be tighter.")
     history: int = Field(default=500, ge=10, description="MOG2 history, frames.")
-    var_threshold: float = Field(default=16.0, gt=0, description="MOG2 squared Mahalanobis distance threshold.")
+    var_threshold: float = Field(default=6.0, gt=0, description="MOG2 squared Mahalanobis distance threshold.")
     learn_rate: float = Field(default=0.02, ge=0, le=1,
                               description="Learning rate while the scene is empty (initial phase), per frame.")
     adapt_rate: float = Field(default=0.0005, ge=0, le=1,

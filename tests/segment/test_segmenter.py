@@ -1,0 +1,165 @@
+"""The Segmenter on small synthetic scenes: learning, shadows, distractors, freeze / relearn, lighting, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bodypad.errors import BodypadInputError
+from bodypad.harness.seg_metrics import iou
+from bodypad.models.config.segment import SegmentConfig
+from bodypad.pipeline.segment import ForegroundExtractor, Segmenter, estimate_gain, work_size
+from bodypad.plugins import make_plugin_manager
+
+from .scenes import background, noisy, one_camera_rig, paint, player_mask
+
+SHIRT = (40, 170, 60)
+
+
+@pytest.fixture(scope="module")
+def registry():
+    return make_plugin_manager()
+
+
+def _learnt(registry, n: int = 30, *, config: SegmentConfig | None = None, cams: int = 1, seed: int = 0):
+    seg = Segmenter(one_camera_rig(cams), config or SegmentConfig(), registry)
+    rng = np.random.default_rng(seed)
+    bg = background(seed)
+    for _ in range(n):
+        seg.apply([noisy(bg, rng) for _ in range(cams)])
+    return seg, bg, rng
+
+
+def test_bundled_extractors_are_registered_and_satisfy_the_protocol(registry):
+    assert {"mog2", "clip_mode"} <= set(registry.foreground)
+    cfg = SegmentConfig()
+    for name in ("mog2", "clip_mode"):
+        ext = registry.foreground_factory(name)(None, cfg)
+        assert isinstance(ext, ForegroundExtractor)
+
+
+def test_player_found_shadow_and_distractor_dropped(registry):
+    seg, bg, rng = _learnt(registry)
+    body = player_mask()
+    img = paint(bg, body, SHIRT)
+    shadow = np.zeros_like(body)
+    shadow[186:200, 150:230] = True                       # cast on the floor beside the feet
+    img[shadow] = (bg[shadow] * 0.6).astype(np.uint8)
+    distractor = np.zeros_like(body)
+    distractor[30:60, 10:40] = True                       # something far off at the edge of the view
+    img = paint(img, distractor, (200, 40, 200))
+    mask = seg.apply([noisy(img, rng)])[0]
+    assert mask.dtype == bool and mask.shape == body.shape
+    assert iou(mask, body) > 0.85
+    assert np.count_nonzero(mask & shadow & ~body) < 0.02 * body.sum()
+    assert not (mask & distractor).any()
+
+
+def test_still_player_is_not_absorbed(registry):
+    seg, bg, rng = _learnt(registry)
+    body = player_mask()
+    img = paint(bg, body, SHIRT)
+    first = seg.apply([noisy(img, rng)])[0]
+    for _ in range(150):                                   # 6 s standing still at 25 fps
+        last = seg.apply([noisy(img, rng)])[0]
+    assert iou(last, body) > 0.8 and iou(last, first) > 0.9
+
+
+def test_freeze_stops_learning_and_relearn_starts_over(registry):
+    cfg = SegmentConfig(adapt_rate=0.2)                    # fast adaptation: a still object would be absorbed
+    seg, bg, rng = _learnt(registry, config=cfg)
+    body = player_mask()
+    img = paint(bg, body, SHIRT)
+    seg.freeze()
+    assert seg.frozen
+    for _ in range(40):
+        seg.apply([noisy(img, rng)])
+    assert iou(seg.apply([noisy(img, rng)])[0], body) > 0.8   # frozen: still foreground
+    seg.freeze(False)
+    seg.relearn()                                          # "step out of view": the scene as it is now is background
+    for _ in range(30):
+        seg.apply([noisy(img, rng)])
+    assert np.count_nonzero(seg.apply([noisy(img, rng)])[0]) < 0.05 * body.sum()
+
+
+def test_global_lighting_step_is_compensated(registry):
+    seg, bg, rng = _learnt(registry)
+    body = player_mask()
+    img = paint(bg, body, SHIRT)
+    seg.apply([noisy(img, rng)])
+    ious = [iou(seg.apply([noisy(img, rng, gain=0.72)])[0], body) for _ in range(10)]
+    assert min(ious[3:]) > 0.8
+
+
+def test_absent_camera_gives_none_and_others_work(registry):
+    seg, bg, rng = _learnt(registry, cams=2)
+    body = player_mask()
+    out = seg.apply([None, noisy(paint(bg, body, SHIRT), rng)])
+    assert out[0] is None and iou(out[1], body) > 0.8
+
+
+def test_half_resolution_model_matches_the_plain_path(registry):
+    plain, bg, rng = _learnt(registry)
+    fast, _, _ = _learnt(registry, config=SegmentConfig(model_scale=0.5))
+    body = player_mask()
+    img = noisy(paint(bg, body, SHIRT), rng)
+    a, b = plain.apply([img])[0], fast.apply([img])[0]
+    assert b.shape == a.shape
+    assert iou(a, b) > 0.85 and iou(b, body) > 0.8
+
+
+def test_large_images_are_worked_small_and_masks_returned_full_size(registry):
+    cfg = SegmentConfig(max_work_pixels=160 * 120)
+    assert work_size(320, 240, cfg) == (160, 120)
+    assert work_size(160, 120, cfg) == (160, 120)
+    seg, bg, rng = _learnt(registry, config=cfg)
+    body = player_mask()
+    mask = seg.apply([noisy(paint(bg, body, SHIRT), rng)])[0]
+    assert mask.shape == body.shape and iou(mask, body) > 0.75
+
+
+def test_gain_estimate_ignores_the_player():
+    bg = background(3)
+    img = (bg * 0.8).astype(np.uint8)
+    body = player_mask()
+    img[body] = 255
+    g = estimate_gain(img, bg, body)
+    np.testing.assert_allclose(g, 0.8, atol=0.02)
+
+
+def test_bad_input_is_reported(registry):
+    seg = Segmenter(one_camera_rig(2), SegmentConfig(), registry)
+    with pytest.raises(BodypadInputError, match="number of images"):
+        seg.apply([background(0)])
+    with pytest.raises(BodypadInputError, match="uint8"):
+        seg.apply([background(0).astype(np.float32), None])
+    with pytest.raises(BodypadInputError, match="segment.method"):
+        Segmenter(one_camera_rig(1), SegmentConfig(method="nope"), registry)
+
+
+def test_a_plugin_can_bring_its_own_extractor():
+    import bodypad
+
+    class Threshold:
+        def __init__(self, camera, config):
+            pass
+
+        def apply(self, image, *, learning_rate):
+            return np.where(image[..., 1] > 150, np.uint8(255), np.uint8(0))
+
+        def background(self):
+            return None
+
+        def reset(self):
+            pass
+
+    class Plugin:
+        @bodypad.hookimpl
+        def bodypad_register_foreground(self, register):
+            register("green", Threshold)
+
+    reg = make_plugin_manager([Plugin()])
+    seg = Segmenter(one_camera_rig(1), SegmentConfig(method="green", blur_px=0, regions={"grow_px": 0}), reg)
+    body = player_mask()
+    img = paint(np.full((240, 320, 3), 90, np.uint8), body, SHIRT)
+    assert iou(seg.apply([img])[0], body) > 0.9
