@@ -76,6 +76,9 @@ def read_timestamps(path: Path) -> np.ndarray:
             raise SourceError("not a finite time", file=path, field=f"line {n}", expected="a finite number", got=s)
         out.append(v)
     ts = np.asarray(out, dtype=np.float64)
+    if ts.size == 0:
+        raise SourceError("the timestamp file is empty", file=path, expected="one time in seconds per frame",
+                          got="no times")
     if ts.size > 1 and np.any(np.diff(ts) <= 0):
         k = int(np.argmax(np.diff(ts) <= 0))
         raise SourceError("timestamps must increase", file=path, field=f"entry {k + 2}",
@@ -268,7 +271,8 @@ class RecordedBackend(Backend):
                 raise SourceError("fps must be positive", field="fps", expected="> 0", got=str(fps))
             return float(fps)
         if self.mode == "timestamps":
-            d = np.concatenate([np.diff(s.timestamps) for s in self._src if len(s.timestamps) > 1])  # type: ignore[arg-type]
+            diffs = [np.diff(s.timestamps) for s in self._src if len(s.timestamps) > 1]  # type: ignore[arg-type]
+            d = np.concatenate(diffs) if diffs else np.zeros(0)
             return float(1.0 / np.median(d)) if d.size else (rates[0] if rates else DEFAULT_FPS)
         if not rates:
             log.warning("the recording has no frame rate; assuming %.0f fps (pass fps=…)", DEFAULT_FPS)

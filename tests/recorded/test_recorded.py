@@ -88,6 +88,15 @@ def test_timestamps_group_frames_and_leave_gaps_empty(tmp_path):
     assert sets[4].meta["frame_t"] == pytest.approx([0.4, 0.404])  # each camera's own timestamp
 
 
+@pytest.mark.parametrize("text, needle", [("", "empty"), ("0.0\nabc\n", "line 2"), ("0.0\n0.2\n0.1\n", "increase")])
+def test_bad_timestamp_files(tmp_path, text, needle):
+    folders = [image_folder(tmp_path, c, 3) for c in range(2)]
+    (folders[1] / "timestamps.txt").write_text(text)
+    with pytest.raises(SourceError, match=needle) as ei:
+        bodypad_recorded.open_recording(small_rig(2), folders)
+    assert ei.value.file == str(folders[1] / "timestamps.txt")
+
+
 def test_timestamps_and_offsets_together_are_refused(tmp_path):
     rig = small_rig(2)
     folders = [image_folder(tmp_path, c, 3, timestamps=[0, 0.1, 0.2]) for c in range(2)]
