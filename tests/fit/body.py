@@ -33,23 +33,23 @@ def skeleton(*, H: float = 1.75, x: float = 0.0, y: float = 0.0, yaw_deg: float 
     trunk forward about the pelvis.
     """
     j = np.zeros((15, 3))
-    pelvis = np.array([0.0, 0.0, 0.53 * H])
+    pelvis = np.array([0.0, 0.0, 0.52 * H])
     tb = np.radians(bend_deg)
     up = np.array([0.0, np.sin(tb), np.cos(tb)])
-    neck = pelvis + up * 0.29 * H
+    neck = pelvis + up * 0.315 * H
     j[J["pelvis"]], j[J["neck"]] = pelvis, neck
-    j[J["head"]] = neck + up * 0.11 * H
+    j[J["head"]] = neck + up * 0.10 * H
     for side, s in (("left", -1), ("right", 1)):
-        sh = neck + np.array([s * 0.115 * H, 0, 0]) - up * 0.02 * H
+        sh = neck + np.array([s * 0.105 * H, 0, 0]) - up * 0.035 * H
         j[J[f"{side}_shoulder"]] = sh
         ua, la = (left_arm if side == "left" else right_arm)
         el = sh + _u(ua) * 0.186 * H
         j[J[f"{side}_elbow"]] = el
         j[J[f"{side}_hand"]] = el + _u(la) * 0.146 * H
-        hip = pelvis + np.array([s * 0.05 * H, 0, 0])
+        hip = pelvis + np.array([s * 0.052 * H, 0, 0])
         j[J[f"{side}_hip"]] = hip
         ul, ll = (left_leg if side == "left" else right_leg)
-        kn = hip + _u(ul) * 0.245 * H
+        kn = hip + _u(ul) * 0.235 * H
         j[J[f"{side}_knee"]] = kn
         j[J[f"{side}_foot"]] = kn + _u(ll) * 0.246 * H
     yaw = np.radians(yaw_deg)
@@ -80,49 +80,71 @@ def _seg_d2(p, a, b):
     return np.einsum("ij,ij->i", e, e)
 
 
+class _Raster:
+    """A dense boolean block of the grid around the body; primitives are drawn inside their own boxes."""
+
+    def __init__(self, grid: VoxelGridSpec, lo_m: np.ndarray, hi_m: np.ndarray) -> None:
+        self.lo = np.asarray(grid.lo)
+        self.vm = grid.voxel_m
+        self.shape = np.asarray(grid.shape)
+        self.i0 = np.clip(np.floor((lo_m - self.lo) / self.vm).astype(int), 0, self.shape)
+        self.i1 = np.clip(np.ceil((hi_m - self.lo) / self.vm).astype(int), 0, self.shape)
+        self.occ = np.zeros(tuple(self.i1 - self.i0), bool)
+
+    def draw(self, lo_m: np.ndarray, hi_m: np.ndarray, inside) -> None:
+        a = np.clip(np.floor((lo_m - self.lo) / self.vm).astype(int), self.i0, self.i1)
+        b = np.clip(np.ceil((hi_m - self.lo) / self.vm).astype(int), self.i0, self.i1)
+        if np.any(b <= a):
+            return
+        ii, jj, kk = np.meshgrid(*[np.arange(x, y) for x, y in zip(a, b)], indexing="ij")
+        idx = np.stack([ii.ravel(), jj.ravel(), kk.ravel()], 1)
+        p = self.lo + (idx + 0.5) * self.vm
+        m = inside(p)
+        sel = idx[m] - self.i0
+        self.occ[sel[:, 0], sel[:, 1], sel[:, 2]] = True
+
+    def capsule(self, a: np.ndarray, b: np.ndarray, r: float) -> None:
+        lo, hi = np.minimum(a, b) - r, np.maximum(a, b) + r
+        self.draw(lo, hi, lambda p: _seg_d2(p, a, b) <= r * r)
+
+
 def occupancy(j: np.ndarray, grid: VoxelGridSpec = GRID, H: float = 1.75, *, inflate: float = 0.0) -> Hull:
     """Voxelise the capsule body around skeleton ``j`` (15, 3); ``inflate`` grows every part (metres)."""
-    lo = np.asarray(grid.lo)
-    vm = grid.voxel_m
-    bmin = np.maximum(j.min(0) - 0.25, lo)
-    bmax = np.minimum(j.max(0) + 0.25, np.asarray(grid.hi))
-    bmin[2] = max(lo[2], 0.0)
-    i0 = np.floor((bmin - lo) / vm).astype(int)
-    i1 = np.ceil((bmax - lo) / vm).astype(int)
-    ii, jj, kk = np.meshgrid(*[np.arange(a, b) for a, b in zip(i0, i1)], indexing="ij")
-    idx = np.stack([ii.ravel(), jj.ravel(), kk.ravel()], 1)
-    p = lo + (idx + 0.5) * vm
+    ras = _Raster(grid, j.min(0) - 0.4, j.max(0) + 0.4)
     r = radii(H) + inflate
-    occ = np.zeros(len(p), bool)
-    caps = [("head", "head", 0.065 * H), ("head", "neck", r[J["neck"]])]
+    caps = [("head", "head", 0.065 * H + inflate), ("head", "neck", r[J["neck"]])]
     for s in ("left", "right"):
         caps += [(f"{s}_shoulder", f"{s}_elbow", r[J[f"{s}_shoulder"]]),
                  (f"{s}_elbow", f"{s}_hand", r[J[f"{s}_hand"]]),
                  (f"{s}_hip", f"{s}_knee", r[J[f"{s}_hip"]] * 0.9),
                  (f"{s}_knee", f"{s}_foot", r[J[f"{s}_knee"]])]
     for a, b, rad in caps:
-        occ |= _seg_d2(p, j[J[a]], j[J[b]]) <= (rad + inflate) ** 2
-    # hands and feet
+        ras.capsule(j[J[a]], j[J[b]], rad)
+    fwd = _u(np.cross(j[J["left_hip"]] - j[J["right_hip"]], [0, 0, 1.0]))
     for s in ("left", "right"):
         el, hd = j[J[f"{s}_elbow"]], j[J[f"{s}_hand"]]
-        tip = hd + _u(hd - el) * 0.07 * H
-        occ |= _seg_d2(p, hd, tip) <= (0.022 * H + inflate) ** 2
+        ras.capsule(hd, hd + _u(hd - el) * 0.07 * H, 0.022 * H + inflate)
         ft = j[J[f"{s}_foot"]]
-        fwd = _u(np.cross(j[J["left_hip"]] - j[J["right_hip"]], [0, 0, 1.0]))
         toe = ft + fwd * 0.12 * H + np.array([0, 0, -0.025 * H])
-        occ |= _seg_d2(p, ft + np.array([0, 0, -0.02 * H]) - fwd * 0.02 * H, toe) <= (0.025 * H + inflate) ** 2
-    # torso: elliptic cylinder pelvis−0.04H … neck
+        ras.capsule(ft + np.array([0, 0, -0.02 * H]) - fwd * 0.02 * H, toe, 0.025 * H + inflate)
+    # torso: elliptic cylinder pelvis−0.05H … neck
     n, pe = j[J["neck"]], j[J["pelvis"]]
     ax = _u(n - pe)
     lat = _u(j[J["left_shoulder"]] - j[J["right_shoulder"]])
     lat = _u(lat - (lat @ ax) * ax)
     fw = np.cross(lat, ax)
-    d = p - pe
-    s = d @ ax
-    u = d @ lat
-    v = d @ fw
     a, b = 0.095 * H + inflate, 0.065 * H + inflate
-    occ |= (s >= -0.05 * H) & (s <= np.linalg.norm(n - pe)) & ((u / a) ** 2 + (v / b) ** 2 <= 1)
-    occ &= p[:, 2] >= 0
-    sel = idx[occ].astype(np.int32)
-    return Hull(indices=sel, centres=p[occ], views=np.full(len(sel), 4, np.uint8), n_views=4, voxel_m=vm)
+    length = float(np.linalg.norm(n - pe))
+
+    def torso(p: np.ndarray) -> np.ndarray:
+        d = p - pe
+        s_, u, v = d @ ax, d @ lat, d @ fw
+        return (s_ >= -0.05 * H) & (s_ <= length) & ((u / a) ** 2 + (v / b) ** 2 <= 1)
+
+    ras.draw(np.minimum(n, pe) - 0.25, np.maximum(n, pe) + 0.25, torso)
+    idx = np.argwhere(ras.occ) + ras.i0
+    idx = idx[np.lexsort((idx[:, 2], idx[:, 1], idx[:, 0]))].astype(np.int32)
+    p = ras.lo + (idx + 0.5) * ras.vm
+    keep = p[:, 2] >= 0
+    idx, p = idx[keep], p[keep]
+    return Hull(indices=idx, centres=p, views=np.full(len(idx), 4, np.uint8), n_views=4, voxel_m=ras.vm)

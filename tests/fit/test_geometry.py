@@ -1,0 +1,71 @@
+"""The fitter's vector helpers on hand-made point sets."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bodypad.pipeline.fit.geometry import centroid, in_cylinder, in_sphere, kmeans2, line_fit_2d
+from bodypad.pipeline.fit.limbs import segment_dist2, two_bone, validate_roots
+
+
+def test_sphere_and_cylinder_masks_select_the_right_points() -> None:
+    pts = np.array([[0, 0, 0], [0.09, 0, 0], [0.11, 0, 0], [0, 0, 0.5], [0.05, 0, 1.1]], float)
+    assert in_sphere(pts, np.zeros(3), 0.1).tolist() == [True, True, False, False, False]
+    cyl = in_cylinder(pts, np.zeros(3), np.array([0, 0, 1.0]), 0.1)
+    assert cyl.tolist() == [True, True, False, True, False]
+
+
+def test_centroid_of_nothing_is_none() -> None:
+    c, n = centroid(np.zeros((5, 3)), np.zeros(5, bool))
+    assert c is None and n == 0
+
+
+def test_line_fit_finds_the_long_axis() -> None:
+    rng = np.random.default_rng(0)
+    xy = np.stack([rng.uniform(-0.2, 0.2, 400), rng.normal(0, 0.02, 400)], 1)
+    ang = np.radians(30)
+    R = np.array([[np.cos(ang), -np.sin(ang)], [np.sin(ang), np.cos(ang)]])
+    d, along, across = line_fit_2d(xy @ R.T)
+    assert abs(abs(d @ R[:, 0]) - 1) < 1e-3
+    assert along > 3 * across
+
+
+def test_kmeans_splits_two_blobs() -> None:
+    rng = np.random.default_rng(1)
+    a = rng.normal([0.3, 0, 1], 0.03, (100, 3))
+    b = rng.normal([-0.3, 0, 1], 0.03, (60, 3))
+    centres, lab = kmeans2(np.vstack([a, b]), np.array([[0.1, 0, 1], [-0.1, 0, 1]]))
+    assert np.allclose(centres[0], [0.3, 0, 1], atol=0.02) and np.allclose(centres[1], [-0.3, 0, 1], atol=0.02)
+    assert lab[:100].sum() == 0 and lab[100:].sum() == 60
+
+
+def test_segment_distance_matches_brute_force() -> None:
+    rng = np.random.default_rng(2)
+    p = rng.uniform(-1, 1, (50, 3))
+    a, b = np.array([0, 0, 0.0]), np.array([0.5, 0.2, 0.1])
+    t = np.linspace(0, 1, 2001)
+    line = a + np.outer(t, b - a)
+    brute = ((p[:, None, :] - line[None]) ** 2).sum(-1).min(1)
+    assert np.allclose(segment_dist2(p, a, b), brute, atol=1e-6)
+
+
+def test_two_bone_holds_lengths_and_bends_towards_the_hint() -> None:
+    root, end = np.zeros(3), np.array([0.4, 0, 0.0])
+    mid, e = two_bone(root, end, np.array([0.2, 0.0, 0.3]), 0.3, 0.25)
+    assert abs(np.linalg.norm(mid - root) - 0.3) < 1e-9
+    assert abs(np.linalg.norm(e - mid) - 0.25) < 1e-9
+    assert mid[2] > 0.1
+    # out of reach: the end is pulled in, the limb straight
+    mid, e = two_bone(root, np.array([1.0, 0, 0]), np.array([0.3, 0, 0.01]), 0.3, 0.25)
+    assert np.linalg.norm(e - root) <= 0.55 + 1e-6
+
+
+def test_root_validation_rejects_jumps_and_pushes_roots_apart() -> None:
+    prev = np.array([[0.2, 0, 1.4], [-0.2, 0, 1.4]])
+    new = np.array([[0.6, 0, 1.4], [-0.2, 0, 1.41]])
+    out, over = validate_roots(new, prev, np.array([0.01, 0, 0]), max_jump=0.08, min_separation=0.2)
+    assert over.tolist() == [True, False]
+    assert np.allclose(out[0], [0.21, 0, 1.4])
+    out, _ = validate_roots(np.array([[0.05, 0, 1.4], [-0.05, 0, 1.4]]), np.array([[0.05, 0, 1.4], [-0.05, 0, 1.4]]),
+                            np.zeros(3), max_jump=0.08, min_separation=0.2)
+    assert abs(np.linalg.norm(out[0] - out[1]) - 0.2) < 1e-9

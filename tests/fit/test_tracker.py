@@ -1,0 +1,117 @@
+"""The tracker on capsule bodies voxelised directly (no cameras): behaviour that matters."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bodypad.models.config.fit import FitConfig
+from bodypad.models.skeleton import JOINT_INDEX as J
+from bodypad.pipeline.fit import PART_NAMES, Tracker
+from bodypad.pipeline.types import Hull
+
+from .body import GRID, occupancy, skeleton
+
+DT = 1 / 25
+
+
+def _arms(a: float, up: float = 0.0) -> dict:
+    """Arms from hanging (a=0) to horizontal (a=1), then raised by ``up`` (0..1) above the shoulders."""
+    z = -3 * (1 - a) + 2.0 * up + 1e-3
+    return dict(left_arm=((-1, 0, z), (-1, 0, z)), right_arm=((1, 0, z), (1, 0, z)))
+
+
+def _run(frames: list[np.ndarray], tracker: Tracker | None = None) -> tuple[Tracker, list]:
+    tr = tracker or Tracker(FitConfig(), GRID)
+    out = []
+    for i, j in enumerate(frames):
+        out.append((tr.update(occupancy(j), i * DT), j))
+    return tr, out
+
+
+def _errors(results: list) -> np.ndarray:
+    return np.array([np.linalg.norm(r.joints - j, axis=1) for r, j in results if r.tracked])
+
+
+def test_tpose_to_arms_down_is_tracked_with_the_players_own_sides() -> None:
+    frames = [skeleton(**_arms(1.0))] * 5 + [skeleton(**_arms(1 - i / 20)) for i in range(21)]
+    _, res = _run(frames)
+    assert all(r.state == "tracked" for r, _ in res)
+    e = _errors(res)
+    assert e.mean() < 0.05, e.mean(0)
+    # the player faces +y, so their left is −x
+    last = res[-1][0].joints
+    assert last[J["left_shoulder"], 0] < last[J["right_shoulder"], 0]
+    assert last[J["left_hand"], 0] < last[J["right_hand"], 0]
+
+
+@pytest.mark.parametrize("yaw", [90.0, -135.0])
+def test_sides_follow_the_facing_direction(yaw: float) -> None:
+    frames = [skeleton(yaw_deg=yaw, **_arms(1.0))] * 4
+    _, res = _run(frames)
+    r, j = res[-1]
+    assert r.tracked
+    for side in ("left", "right"):
+        for part in ("shoulder", "hand", "hip"):
+            k = J[f"{side}_{part}"]
+            assert np.linalg.norm(r.joints[k] - j[k]) < 0.08, (side, part)
+
+
+def test_arms_raised_above_the_head_are_followed() -> None:
+    frames = [skeleton(**_arms(1.0))] * 3 + [skeleton(**_arms(1.0, up=i / 15)) for i in range(16)]
+    _, res = _run(frames)
+    r, j = res[-1]
+    assert r.tracked
+    for k in ("left_hand", "right_hand", "head"):
+        assert np.linalg.norm(r.joints[J[k]] - j[J[k]]) < 0.08, k
+
+
+def test_empty_hull_is_empty_and_the_track_comes_back() -> None:
+    tr, res = _run([skeleton(**_arms(1.0))] * 3)
+    empty = Hull(indices=np.zeros((0, 3), np.int32), centres=np.zeros((0, 3)), views=np.zeros(0, np.uint8),
+                 n_views=4, voxel_m=0.02)
+    r = tr.update(empty, 0.2)
+    assert r.state == "empty" and not r.tracked and np.all(np.isnan(r.joints)) and len(r.labels) == 0
+    # back, in another upright stance and somewhere else: tracked again at once, every point close
+    j = skeleton(x=0.3, y=-0.2, **_arms(0.0))
+    r = tr.update(occupancy(j), 0.24)
+    r = tr.update(occupancy(j), 0.28)
+    assert r.state == "tracked"
+    assert np.linalg.norm(r.joints - j, axis=1).max() < 0.08
+
+
+def test_a_stance_that_is_not_upright_does_not_initialise() -> None:
+    tr = Tracker(FitConfig(), GRID)
+    crouched = skeleton(**_arms(1.0))
+    crouched[:, 2] *= 0.5  # half height: no plausible stature
+    r = tr.update(occupancy(crouched), 0.0)
+    assert r.state == "lost" and not r.tracked and np.all(np.isnan(r.joints))
+
+
+def test_labels_name_the_parts_around_the_fitted_points() -> None:
+    j = skeleton(**_arms(1.0))
+    hull = occupancy(j)
+    tr = Tracker(FitConfig(), GRID)
+    r = tr.update(hull, 0.0)
+    assert r.labels.shape == (len(hull),) and r.labels.dtype == np.int8
+    assert r.labels.min() >= -1 and r.labels.max() < len(PART_NAMES)
+    near_head = np.linalg.norm(hull.centres - j[J["head"]], axis=1) < 0.06
+    assert np.mean(r.labels[near_head] == PART_NAMES.index("head")) > 0.9
+    near_lhand = np.linalg.norm(hull.centres - j[J["left_hand"]], axis=1) < 0.03
+    assert np.mean(r.labels[near_lhand] == PART_NAMES.index("left_lower_arm")) > 0.5
+
+
+def test_reset_forgets_the_player() -> None:
+    tr, _ = _run([skeleton(**_arms(1.0))] * 2)
+    assert tr.model is not None
+    tr.reset()
+    assert tr.model is None
+    small = skeleton(H=1.5, **_arms(1.0))
+    tr.update(occupancy(small, H=1.5), 0.0)
+    assert tr.model is not None and abs(tr.model.stature - 1.5) < 0.06
+
+
+def test_confidence_is_a_fraction_per_point() -> None:
+    _, res = _run([skeleton(**_arms(1.0))] * 3)
+    c = res[-1][0].confidence
+    assert c.shape == (15,) and np.all((c >= 0) & (c <= 1)) and c[J["head"]] > 0.5
