@@ -252,3 +252,36 @@ def test_a_resolution_change_scales_the_camera_matrix(caplog):
     with pytest.raises(SourceError) as ei:
         adapt_to_image_size(spec, (640, 640))
     assert ei.value.field == f"{spec.name}.size"
+
+
+# --- any garbage in a camera table is a RigError, never a crash ---------------------------------
+
+from hypothesis import given, settings, HealthCheck, strategies as st  # noqa: E402
+import tomli_w  # noqa: E402
+
+_scalars = st.one_of(st.integers(-5, 5000), st.floats(allow_nan=True, allow_infinity=True), st.booleans(),
+                     st.text(max_size=4))
+_values = st.recursive(_scalars, lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=3), inner, max_size=2),
+                       max_leaves=12)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(field=st.sampled_from(["name", "size", "matrix", "distortions", "rotation", "translation", "fisheye", "device_id"]),
+       value=_values)
+def test_any_bad_field_value_is_a_rig_error(tmp_path, field, value):
+    good = {"name": "c", "size": [640, 480], "matrix": [[600.0, 0, 320], [0, 600.0, 240], [0, 0, 1]],
+            "distortions": [0.0, 0, 0, 0], "rotation": [0.1, 0, 0], "translation": [0, 0, 3.0], "fisheye": False}
+    good[field] = value
+    p = tmp_path / "fuzz.toml"
+    try:
+        p.write_text(tomli_w.dumps({"cam_01": good}))
+    except (TypeError, ValueError):
+        return  # not representable in TOML (e.g. mixed nesting tomli_w refuses)
+    try:
+        rig = load_rig(p)
+    except RigError as exc:
+        assert exc.file == str(p)
+        assert exc.field and exc.field.startswith("cam_01")
+    else:
+        cam = Camera.from_spec(rig.cameras[0])
+        assert np.all(np.isfinite(cam.K)) and cam.size[0] > 0
