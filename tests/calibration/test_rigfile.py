@@ -6,6 +6,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
+import tomli_w
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from bodypad.camera import Camera, CameraGroup
 from bodypad.cli import main
@@ -255,9 +258,6 @@ def test_a_resolution_change_scales_the_camera_matrix(caplog):
 
 
 # --- any garbage in a camera table is a RigError, never a crash ---------------------------------
-
-from hypothesis import given, settings, HealthCheck, strategies as st  # noqa: E402
-import tomli_w  # noqa: E402
 
 _scalars = st.one_of(st.integers(-5, 5000), st.floats(allow_nan=True, allow_infinity=True), st.booleans(),
                      st.text(max_size=4))
