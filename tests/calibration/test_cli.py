@@ -22,10 +22,12 @@ def test_intrinsics_command_writes_rig_and_report(tmp_path, capsys):
     cv2.imwrite(str(tmp_path / "view_99.png"), np.full((480, 640), 110, np.uint8))  # no board: reported
     out = tmp_path / "cam.toml"
     code = main(["calibrate", "intrinsics", "--images", str(tmp_path / "view_*.png"), "--board", "7x6",
-                 "--square", "0.04", "--camera", "left", "--out", str(out)])
+                 "--square", "0.04", "--camera", "left", "--device-id", "usb:046d:082d:sn:AB12", "--out", str(out)])
     assert code == 0
     rig = load_rig(out)
     assert rig.names == ["left"] and not rig.cameras[0].has_extrinsics
+    assert rig.cameras[0].device_id == "usb:046d:082d:sn:AB12"
+    assert 0 < rig.metadata["error"] < 0.5
     assert abs(rig.cameras[0].K[0, 0] / 600.0 - 1) < 0.005
     report = tmp_path / "cam-report"
     text = (report / "left-intrinsics.txt").read_text()

@@ -137,7 +137,7 @@ def calibrate_extrinsics(
         R, t = cam_pose[c]
         placed.append(spec.model_copy(update={"rotation": cv2.Rodrigues(R)[0].ravel().tolist(),
                                               "translation": t.tolist()}))
-    meta = {"up": "z", "units": "m", "world": "floor board", **(metadata or {})}
+    meta: dict[str, object] = {"up": "z", "units": "m", "world": "floor board", **(metadata or {})}
     rig = Rig(cameras=placed, metadata=meta)
 
     obj = board.object_points()
@@ -162,6 +162,9 @@ def calibrate_extrinsics(
             msg = f"camera {spec.name!r} is below the floor (z = {centre[2]:.2f} m): was the floor board upside down?"
             log.warning(msg)
             warnings.append(msg)
+    every = np.concatenate(list(errors.values())) if errors else np.zeros(0)
+    if every.size:  # anipose/Pose2Sim's metadata.error: here the overall RMS reprojection error, pixels
+        rig.metadata["error"] = float(np.sqrt(np.mean(every**2)))
     return ExtrinsicsResult(rig, {k: obs[k] for k in errors}, errors, reproj, view_pose, rms, chained, warnings)
 
 

@@ -38,6 +38,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                     help="for videos: use one frame every SECONDS (default 0.5)")
     _board_args(pi)
     pi.add_argument("--camera", default="cam_01", help="the camera's name in the rig file (default cam_01)")
+    pi.add_argument("--device-id", default=None, help="the camera's stable identity (see `bodypad cameras`), stored in the rig")
     pi.add_argument("--k3", choices=("auto", "fit", "fix"), default="auto",
                     help="fit the k3 distortion term: auto = only with ≥ 12 views covering ¾ of the image (default)")
     _out_args(pi)
@@ -116,8 +117,9 @@ def run_intrinsics(args: argparse.Namespace) -> int:
         raise BodypadInputError("no frames in the given files", field="--images", expected="images or video frames",
                                 got="none")
     result = calibrate_from_corners(corners, size, board, name=args.camera, fix_k3={"auto": None, "fit": False, "fix": True}[args.k3], sources=labels)
-    save_rig(Rig(cameras=[result.camera], metadata={"calibration": "intrinsics", "board": args.board,
-                                                      "square_m": args.square}), args.out)
+    camera = result.camera.model_copy(update={"device_id": args.device_id}) if args.device_id else result.camera
+    save_rig(Rig(cameras=[camera], metadata={"calibration": "intrinsics", "board": args.board,
+                                               "square_m": args.square, "error": result.rms_px}), args.out)
     written = write_intrinsics_report(result, thumbs, _report_dir(args))
     print(intrinsics_text(result), end="")
     print(f"wrote {args.out} and {', '.join(str(p) for p in written)}")
