@@ -122,3 +122,19 @@ def test_player_leaves_and_comes_back(small) -> None:
     t = w.truth(int(gone[0]) + 10)
     assert not any(m.any() for m in t.player_masks) and t.pose is None and not t.player_present
     assert np.isnan(w.truth_joints()[gone]).all()
+
+
+@pytest.mark.parametrize("subject", ["woman", "man", "broad_man"])
+def test_clothes_or_skin_come_close_to_the_background_in_some_views(subject: str, small) -> None:
+    w = World(subject, motion="session", size=small, seconds=30.0)
+    best = 0.0
+    for i in range(60, 700, 80):
+        ims, t = w.render(i)
+        for c in range(4):
+            m = t.player_masks[c]
+            if m.sum() < 50:
+                continue
+            behind = w.renderer.bg_u8[c].astype(float) * w._scn.gains(i)[c]
+            close = np.linalg.norm(ims[c].astype(float) - behind, axis=2)[m] < 30
+            best = max(best, close.mean())
+    assert best > 0.03, f"at most {100 * best:.1f} % of the player's pixels look like the background behind them"

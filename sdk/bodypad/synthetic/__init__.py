@@ -28,13 +28,18 @@ __all__ = [
 ]
 
 
-def render_rate(n: int = 50, *, cameras: int = 4, size: tuple[int, int] = (640, 480)) -> float:
-    """Frame sets rendered per second (images only, after a warm-up), for ``bodypad bench``."""
+def render_rate(n: int = 50, *, cameras: int = 4, size: tuple[int, int] = (640, 480), cpu: bool = False) -> float:
+    """Frame sets rendered per second (images only, player in view, after a warm-up), for ``bodypad bench``.
+
+    Wall-clock by default; ``cpu=True`` divides by this process's CPU time
+    instead (the rate on one free core — the machine may be shared).
+    """
     world = World("man", motion="session", cameras=cameras, size=size, seed=0, seconds=(n + 70) / 25.0)
     start = 60  # past the empty start: the player is in view
     for i in range(start - 3, start):
         world.frame(i)
-    t0 = time.perf_counter()
+    clock = time.process_time if cpu else time.perf_counter
+    t0 = clock()
     for i in range(start, start + n):
         world.frame(i)
-    return n / (time.perf_counter() - t0)
+    return n / max(clock() - t0, 1e-9)

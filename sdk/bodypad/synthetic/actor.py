@@ -157,8 +157,8 @@ class Actor:
                     S.waist_half_depth_f * H * g + cl, 0.05 * H)
         chest = ell(pelvis + 0.72 * T * u + 0.004 * H * f, l, f, u, S.chest_half_width_f * H * g + cl,
                     S.chest_half_depth_f * H * g + cl, 0.06 * H)
-        girdle = ell(neck - 0.03 * H * u, l, f, u, S.shoulder_half_f * H + 0.012 * H * g + cl,
-                     0.05 * H * g + cl, 0.028 * H)
+        girdle = ell(neck - 0.032 * H * u, l, f, u, S.shoulder_half_f * H + 0.012 * H * g + cl,
+                     0.042 * H * g + cl, 0.026 * H)
         add_solid("torso", "bottom" if not S.loose_clothing else top, [hips, waist])
         add_solid("torso", top, [waist, chest])
         add_solid("torso", top, [chest, girdle])
