@@ -110,3 +110,11 @@ def test_frames_carry_no_truth(small) -> None:
     assert all(type(im) is np.ndarray for im in fs.images)
     assert all(np.array_equal(x, y) for x, y in zip(fs.images, w.frame(60)))
     assert not any(hasattr(backend, name) for name in ("truth", "render", "truth_joints", "world"))
+
+
+def test_given_phases_keep_their_exact_timing() -> None:
+    phases = [Phase("arms_down", 1.0), Phase("ypose", 1.0, 0.3), Phase("bow", 1.2, 0.4)]
+    w = World("man", motion=phases, size=(64, 48), scenario=())
+    assert w.n_frames == int((1.0 + 0.3 + 1.0 + 0.4 + 1.2) * 25)
+    ph = w.truth_phases()
+    assert ph[24] == "arms_down" and ph[25] == "arms_down->ypose" and ph[33] == "ypose" and ph[58] == "ypose->bow"

@@ -7,8 +7,9 @@ true label at any time. Dynamic holds move: ``walk`` walks a small loop
 in place by ±90° or ±180° while stepping, ``idle`` sways. A transition that
 moves the root more than 0.25 m or turns more than 45° steps while it
 moves; ``absent`` walks out of the play area and leaves the scene.
-Transitions are stretched where needed so that no joint peaks above
-4 m/s (a brisk human arm movement).
+Built-in scripts have their transitions stretched where needed so that no
+joint peaks above 4 m/s (a brisk human arm movement); phases given by a
+caller keep their exact timing.
 """
 
 from __future__ import annotations
@@ -89,10 +90,14 @@ class Timeline:
         Azimuth (radians, world) in which an ``absent`` phase walks out.
     seed:
         Chooses turn directions.
+    pace:
+        Stretch transitions so no joint peaks above 4 m/s (the built-in
+        scripts); off, every transition takes exactly its ``transition_s``
+        (phases given by a caller, whose timing is theirs).
     """
 
     def __init__(self, phases: list[Phase], subject: Subject, *, home: tuple[float, float] = (0.0, 0.0),
-                 yaw: float = 0.0, exit_direction: float = math.pi, seed: int = 0) -> None:
+                 yaw: float = 0.0, exit_direction: float = math.pi, seed: int = 0, pace: bool = True) -> None:
         if not phases:
             raise ValueError("a script needs at least one phase")
         self.subject = subject
@@ -117,9 +122,11 @@ class Timeline:
                 q[P["yaw"]] = cur_yaw
             if prev_end is not None and ph.transition_s > 0:
                 # human pace: a minimum-jerk move peaks at 1.875 × its mean speed; keep joints under _MAX_SPEED
-                d = float(np.max(np.linalg.norm(forward_kinematics(q, subject) - forward_kinematics(prev_end, subject),
-                                                axis=1)))
-                dur = max(ph.transition_s, 1.875 * 1.3 * d / _MAX_SPEED_M_S)
+                dur = ph.transition_s
+                if pace:
+                    d = float(np.max(np.linalg.norm(forward_kinematics(q, subject)
+                                                    - forward_kinematics(prev_end, subject), axis=1)))
+                    dur = max(dur, 1.875 * 1.3 * d / _MAX_SPEED_M_S)
                 segs.append(Segment("transition", t, t + dur, i, ph, prev_end, q, None,
                                     f"{prev_name}->{ph.name}", True))
                 t += dur

@@ -146,7 +146,8 @@ class World:
             if self.scenario.leave_return:
                 at = max(1, int(len(phases) * 0.45))
                 phases = phases[:at] + [Phase("absent", 3.0, 2.4), Phase("arms_down", 1.0, 2.4)] + phases[at:]
-            self.timeline = Timeline(phases, self.subject, exit_direction=self.exit_direction, seed=self.seed)
+            self.timeline = Timeline(phases, self.subject, exit_direction=self.exit_direction, seed=self.seed,
+                                     pace=isinstance(motion, str))
             self.motion_joints = None
             motion_s = self.timeline.duration
         total = empty + motion_s
