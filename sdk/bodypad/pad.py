@@ -417,6 +417,8 @@ class Pad:
         self._emit(events)
         disabled = self._observers.call("bodypad_on_frame", self, fs.t, fs.index, result=res)
         self._push(disabled)
+        if self._overflow_total != self._state.events_overflowed:  # this frame's own events overflowed too
+            self._state = replace(self._state, events_overflowed=self._overflow_total)
 
 
 def _load_rig(rig: Any) -> Rig | None:
