@@ -28,25 +28,37 @@ def make_camera(name: str, *, eye, target, f: float = 600.0, size=(640, 480), di
     return Camera.from_parts(name=name, size=size, K=K, dist=np.asarray(dist, float), R=R, t=t)
 
 
-@lru_cache(maxsize=16)
-def _rays(key):
-    cam = _CAMS[key]
-    w, h = cam.size
-    s = 2
-    ys, xs = np.mgrid[0 : h * s, 0 : w * s]
-    uv = np.stack([(xs + 0.5) / s - 0.5, (ys + 0.5) / s - 0.5], axis=-1).reshape(-1, 2)
-    if np.any(cam.dist != 0):  # undistortion by fixed-point iteration (10 steps: converged for mild lenses)
-        xy = cv2.undistortPoints(uv.reshape(-1, 1, 2), cam.K, cam.dist, None, None,
+@lru_cache(maxsize=32)
+def _normalised_grid(size: tuple[int, int], K_bytes: bytes, dist_bytes: bytes) -> tuple[np.ndarray, np.ndarray]:
+    """Ideal normalised coordinates (x, y) of every 2× supersample of a (w, h) image, each (2h, 2w) float64.
+
+    Undistortion (10 fixed-point steps, converged for mild lenses) runs on the
+    pixel grid only; the supersamples at ±¼ px are interpolated bilinearly
+    (the distortion is smooth), which is 4× cheaper.
+    """
+    w, h = size
+    K = np.frombuffer(K_bytes).reshape(3, 3)
+    dist = np.frombuffer(dist_bytes)
+    ys, xs = np.mgrid[0:h, 0:w].astype(np.float64)
+    uv = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    if np.any(dist != 0):
+        xy = cv2.undistortPoints(uv.reshape(-1, 1, 2), K, dist, None, None,
                                  criteria=(cv2.TERM_CRITERIA_COUNT, 10, 0.0)).reshape(-1, 2)
     else:
-        xy = (uv - cam.K[:2, 2]) @ np.linalg.inv(cam.K[:2, :2]).T
-    # world directions d = Rᵀ·(x, y, 1), not normalised; as three contiguous columns (fast, no matmul)
-    R = cam.R
-    d = tuple(np.ascontiguousarray(xy[:, 0] * R[0, k] + xy[:, 1] * R[1, k] + R[2, k]) for k in range(3))
-    return cam.centre, d
+        xy = (uv - K[:2, 2]) @ np.linalg.inv(K[:2, :2]).T
+    x, y = (np.ascontiguousarray(xy[:, k].reshape(h, w)) for k in range(2))
+    # cv2.resize ×2 (linear) samples source pixel (i + ½)/2 − ½: exactly the supersample positions
+    return (cv2.resize(x, (2 * w, 2 * h), interpolation=cv2.INTER_LINEAR),
+            cv2.resize(y, (2 * w, 2 * h), interpolation=cv2.INTER_LINEAR))
 
 
-_CAMS: dict[int, Camera] = {}
+def _rays(cam: Camera):
+    """Camera centre and world ray directions (three (4hw,) columns, not normalised) of every supersample."""
+    x, y = _normalised_grid(tuple(cam.size), np.ascontiguousarray(cam.K, np.float64).tobytes(),
+                            np.ascontiguousarray(cam.dist, np.float64).tobytes())
+    x, y = x.ravel(), y.ravel()
+    R = cam.R  # d = Rᵀ·(x, y, 1), as columns (fast, no matmul)
+    return cam.centre, tuple(x * R[0, k] + y * R[1, k] + R[2, k] for k in range(3))
 
 
 def render_board(cam: Camera, board: Board, R_bw: np.ndarray, t_bw: np.ndarray, *, rng: np.random.Generator,
@@ -57,9 +69,7 @@ def render_board(cam: Camera, board: Board, R_bw: np.ndarray, t_bw: np.ndarray, 
     a white margin of one square; the square between inner corners 0, 1,
     cols, cols + 1 is dark (the canonical order's convention).
     """
-    key = id(cam)
-    _CAMS[key] = cam
-    o, d = _rays(key)
+    o, d = _rays(cam)
     w, h = cam.size
     q = board.square
     # only the pixels near the board: the bounding box of its projected outline

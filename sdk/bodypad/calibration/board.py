@@ -4,10 +4,11 @@ A board is named by its **inner** corner counts ``COLSxROWS`` (``4x7``) and
 its square size in metres. Its own frame: the first detected corner at the
 origin, x along the first count (``cols``), y along the second, z = x × y.
 
-Detection (:func:`detect_corners`) is OpenCV's classic detector with
-sub-pixel refinement, falling back to the sector-based detector when the
-classic one fails, followed by a canonical ordering so that **every camera
-numbers the corners the same way**:
+Detection (:func:`detect_corners`) is OpenCV's classic detector (on a copy
+reduced to ~1000 px for large images, then on the full image if that fails)
+with sub-pixel refinement on the full image, falling back to the
+sector-based detector when the classic one fails, followed by a canonical
+ordering so that **every camera numbers the corners the same way**:
 
 1. handedness: the board's z axis points towards the camera (the printed
    side faces the viewer), so a floor board's z is up for cameras above it;
@@ -117,7 +118,15 @@ def detect_corners(image: np.ndarray, board: Board, *, canonical: bool = True,
     """
     gray = to_gray(image)
     flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_FAST_CHECK
-    ok, corners = cv2.findChessboardCorners(gray, board.pattern, flags=flags)
+    s = min(1.0, _SB_MAX_SIDE / max(gray.shape))
+    ok = False
+    if s < 1.0:  # large image: the classic detector on a reduced copy (4× faster), corners refined full-size
+        small = cv2.resize(gray, None, fx=s, fy=s, interpolation=cv2.INTER_AREA)
+        ok, corners = cv2.findChessboardCorners(small, board.pattern, flags=flags)
+        if ok:
+            corners = (corners.astype(np.float64) + 0.5) / s - 0.5
+    if not ok:
+        ok, corners = cv2.findChessboardCorners(gray, board.pattern, flags=flags)
     if ok:
         pts = corners.reshape(-1, 2).astype(np.float32)
         half = _subpix_half_window(pts, board)
@@ -128,7 +137,6 @@ def detect_corners(image: np.ndarray, board: Board, *, canonical: bool = True,
     else:
         # the sector-based detector, on an image at most ~1000 px across (it is slow on large ones),
         # its corners then refined on the full image
-        s = min(1.0, _SB_MAX_SIDE / max(gray.shape))
         small = cv2.resize(gray, None, fx=s, fy=s, interpolation=cv2.INTER_AREA) if s < 1.0 else gray
         ok, corners = cv2.findChessboardCornersSB(small, board.pattern,
                                                   flags=cv2.CALIB_CB_EXHAUSTIVE | cv2.CALIB_CB_ACCURACY)
