@@ -374,6 +374,8 @@ class Pad:
                 try:
                     fs = self._frames.get(timeout=0.2)
                 except queue.Empty:
+                    if self._backend_events:  # no frames at all (every camera lost): still tell the game why
+                        self._emit(self.backend.pop_events())
                     continue
                 if fs is _END:
                     break
