@@ -110,14 +110,14 @@ def test_shared_tables_must_match(small):
         Carver(cams, other, CarveConfig(), lut=carver.lut)
 
 
-def test_auto_switches_to_incremental_when_the_scene_is_still(small):
-    cams, _ = small
-    carver = Carver(cams, GRID, CarveConfig(path="auto"), lut=small[1].lut)
-    still = player_masks(cams, 0.0)
-    for _ in range(12):
-        carver.carve(still)
-    assert carver.stats.auto_choices["full"] >= 1  # the start
-    assert carver.stats.last_path == "incremental"  # nothing changes: updating nothing wins
+def test_auto_gives_the_same_hull_whatever_it_picks(small):
+    cams, carver = small
+    auto = Carver(cams, GRID, CarveConfig(path="auto"), lut=carver.lut)
+    frames = [player_masks(cams, 0.0)] * 8 + masks_sequence(cams, 6, t0=0.5)  # still, then moving
+    for m in frames:
+        np.testing.assert_array_equal(auto.carve(m).indices, carver.carve(m, path="full").indices)
+    assert auto.stats.auto_choices["full"] >= 1  # the start has no incremental state
+    assert sum(auto.stats.auto_choices.values()) == len(frames)
 
 
 def test_chooser_picks_the_cheaper_prediction():
@@ -128,6 +128,28 @@ def test_chooser_picks_the_cheaper_prediction():
     ch.observe("incremental", 2.0, 2000, 1, changed_pixels=100, updates=1000)
     assert ch.choose(frame=2, changed_pixels=50, **kw) == "incremental"  # 1 ms·(50·10 + 1000)/1000 = 1.5 < 6
     assert ch.choose(frame=3, changed_pixels=2000, **kw) == "full"  # 21 ms > 6 ms
+
+
+def test_chooser_learns_a_fixed_cost():
+    ch = PathChooser(refresh=10**6)
+    for i, w in enumerate((1000, 3000, 5000, 7000)):  # 2 ms + 1 µs per unit
+        ch.observe("incremental", 2.0 + 0.001 * w, w, i, changed_pixels=w // 10, updates=w)
+    ch.observe("full", 4.0, 4000, 5)
+    pred = ch.predict(changed_pixels=0, hull_size=0, full_voted=4000, mean_list=10.0)
+    assert pred["incremental"] == pytest.approx(2.0, abs=0.05)  # the fixed cost stays when nothing changes
+    assert pred["full"] == pytest.approx(4.0)
+
+
+def test_chooser_catches_up_when_the_scene_is_still():
+    ch = PathChooser(refresh=10**6, still_frames=5)
+    ch.observe("full", 2.0, 10_000, 0)
+    ch.observe("incremental", 20.0, 100_000, 1, changed_pixels=10_000, updates=100_000)
+    kw = dict(hull_size=1000, full_voted=9000, mean_list=10.0)
+    picks = [ch.choose(frame=2 + i, changed_pixels=9000, **kw) for i in range(5)]  # stale state, constant diff
+    assert picks[:4] == ["full"] * 4 and picks[4] == "incremental"
+    ch.observe("incremental", 20.0, 100_000, 6, changed_pixels=9000, updates=90_000)  # the catch-up ran
+    moving = [ch.choose(frame=10 + i, changed_pixels=9000 + 700 * i, **kw) for i in range(6)]
+    assert moving == ["full"] * 6
 
 
 def test_default_grid_prefers_config_then_metadata_then_cameras():

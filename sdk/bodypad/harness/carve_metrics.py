@@ -77,7 +77,9 @@ def bench_carve(voxel_m: float, masks_sequence: Sequence[Masks], cameras: Camera
         Play volume ((lo), (hi)) metres (the synthetic world's
         ``play_volume``); None = derived from the cameras.
 
-    Returns ``{"ms": median per frame (auto path, the pipeline's), "ms_full",
+    Returns ``{"ms": median wall time per frame (auto path, the pipeline's),
+    "cpu_ms" (the same frames' thread CPU time: what the carve costs when the
+    machine is shared), "ms_full",
     "ms_incremental" (each path forced; all three interleaved frame by frame), "naive_ms" (median of
     cv2.projectPoints of every voxel centre each frame, over
     ``naive_frames`` frames of the same sequence), "speedup" (naive_ms /
@@ -92,11 +94,14 @@ def bench_carve(voxel_m: float, masks_sequence: Sequence[Masks], cameras: Camera
     carver.carve(frames[0])  # start-up (a full carve from empty state), not timed
     inc.carve(frames[0], path="incremental")
     times: dict[str, list[float]] = {"auto": [], "full": [], "incremental": []}
+    cpu: list[float] = []
     sizes = []
     for m in frames[1:]:  # interleaved, so that machine load hits every path alike
+        c0 = time.thread_time()
         t0 = time.perf_counter()
         sizes.append(len(carver.carve(m)))
         t1 = time.perf_counter()
+        cpu.append(time.thread_time() - c0)
         carver.carve(m, path="full")  # recompute: leaves the incremental state alone
         t2 = time.perf_counter()
         inc.carve(m, path="incremental")
@@ -114,6 +119,7 @@ def bench_carve(voxel_m: float, masks_sequence: Sequence[Masks], cameras: Camera
                                                    min_views=cfg.min_views), frames[::step][:naive_frames])
     return {
         "ms": ms,
+        "cpu_ms": float(np.median(cpu) * 1e3),
         "ms_full": med["full"],
         "ms_incremental": med["incremental"],
         "naive_ms": naive_ms,

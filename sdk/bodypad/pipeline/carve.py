@@ -11,8 +11,8 @@ one of two paths that give the same hull, voxel for voxel:
   with ``count >= 0``; the sorted hull list is updated from the touched
   voxels only. A dropped frame needs nothing special: the XOR is against
   the masks the counts reflect, not against the previous frame.
-- **full**: recompute from the masks alone, coarse-to-fine: cells of 8³ and
-  then 2³ voxels are kept only if enough cameras have a foreground pixel in
+- **full**: recompute from the masks alone, coarse-to-fine: runs of 8 blocks,
+  blocks of 8³ and then cells of 4³ voxels are kept only if enough cameras have a foreground pixel in
   the pixel rectangle of the cell's voxel centres (an integral-image test,
   an upper bound of any voxel's votes, so nothing is lost); the surviving
   voxels are then voted exactly.
@@ -133,7 +133,12 @@ class Carver:
             self._record("none", 0.0, 0)
             return self._hull(np.zeros(0, np.int64), np.zeros(0, np.uint8), 0)
         t0 = time.perf_counter()
-        changed = self._xor_sync(ms) if choice != "full" else 0
+        changed = 0
+        if choice == "auto" and not self._chooser.needs_count():
+            choice = "full"
+            self.stats.auto_choices["full"] += 1
+        elif choice != "full":
+            changed = self._xor_sync(ms)
         if choice == "auto":
             choice = self._chooser.choose(frame=self.stats.frames, changed_pixels=changed,
                                           hull_size=len(self._hull_ids), full_voted=self._last_voted,
@@ -274,7 +279,7 @@ class Carver:
     def _full(self, ms: list[np.ndarray | None]) -> tuple[np.ndarray, np.ndarray, int]:
         """Recompute from the masks alone → (sorted hull ids, votes (uint8), voxels voted exactly).
 
-        Coarse-to-fine over the levels in ``LEVELS`` (8³ then 4³ cells), then
+        Coarse-to-fine over the levels in ``LEVELS`` (runs of 8 blocks, 8³ blocks, 4³ cells), then
         voxels: a cell survives if the cameras with a foreground pixel in its
         rectangle could reach its smallest voxel threshold — an upper bound
         of every voxel's votes, so nothing of the hull is ever dropped.
@@ -294,16 +299,16 @@ class Carver:
         top = levels[0]
         cor_top = lut.corners[top]
         cells, _ = _cull(act, self._thr_min[top], None, lambda c, sel: _rect_hits(
-            integ, cor_top[:, c] if sel is None else cor_top[:, c].take(sel, axis=1)))
+            integ, cor_top[c] if sel is None else cor_top[c].take(sel, axis=1)))
         prev = top
         for lv in levels[1:]:  # children of the surviving cells, as (K, g) blocks
             g = 1 << (3 * (prev - lv))
             thr = self._thr_min[lv].reshape(-1, g).take(cells, axis=0)
             hits = np.zeros(thr.shape, np.int8)
             for c in act:
-                hits += _rect_hits(integ, lut.corners[lv][:, c].reshape(4, -1, g).take(cells, axis=1))
+                hits += _rect_hits(integ, lut.corners[lv][c].reshape(4, -1, g).take(cells, axis=1))
             pos = np.flatnonzero(hits >= thr)
-            cells = cells[pos // g] * g + (pos % g).astype(np.int32)
+            cells = (cells.take(pos >> (3 * (prev - lv))) << (3 * (prev - lv))) + (pos & (g - 1)).astype(np.int32)
             prev = lv
         g = 1 << (3 * prev)
         n_voted = len(cells) * g
@@ -312,7 +317,7 @@ class Carver:
         for c in act:
             votes += self._stack.take(lut.pix[c].reshape(-1, g).take(cells, axis=0)).view(np.int8)
         pos = np.flatnonzero(votes >= thr)
-        ids = (cells[pos // g].astype(np.int64) * g) + (pos % g)
+        ids = (cells.take(pos >> (3 * prev)).astype(np.int64) << (3 * prev)) + (pos & (g - 1))
         return ids, votes.reshape(-1)[pos].view(np.uint8), n_voted
 
     # ---------------------------------------------------------------- output

@@ -6,8 +6,12 @@ The grid is padded up to whole blocks of ``BLOCK``³ voxels (``BLOCK = 8``).
 Inside the carver a voxel is named by an internal id: the block's C-order
 index times ``BLOCK``³ plus the voxel's Morton (Z-order) code inside its
 block. Every aligned cell of 2³, 4³ or 8³ voxels is then a contiguous run of
-ids (a level-ℓ cell is ``id >> 3ℓ``), which is what the coarse-to-fine path
-walks. Padding voxels lie outside the grid and are seen by no camera.
+ids, and so is every run of 8 consecutive blocks (mostly a column along z):
+a level-ℓ cell is ``id >> 3ℓ``, which is what the coarse-to-fine path walks.
+The cells' tests are upper bounds over whatever voxels a run holds, so a run
+that wraps a row of blocks is merely a looser test, never a wrong one.
+Padding voxels (and ids rounded up to whole runs) lie outside the grid and
+are seen by no camera.
 :func:`ids_to_ijk` turns internal ids back into the grid's (i, j, k).
 
 Tables
@@ -21,7 +25,7 @@ Tables
   background): that camera does not see it and abstains (docs/carving.md).
 - per camera, ``indptr`` (W·H + 1,) int32 and ``voxels`` (n_seen,) uint32:
   the paper's per-pixel voxel lists in CSR form, ids ascending in a pixel.
-- ``corners[ℓ]`` (4, C, N >> 3ℓ) int32: for every level-ℓ cell the four
+- ``corners[ℓ]`` (C, 4, N >> 3ℓ) int32: for every level-ℓ cell the four
   corners, in the concatenation of the cameras' flattened integral images
   ((H + 1) × (W + 1) each), of the inclusive pixel rectangle holding the
   cell's seen voxel centres, ordered so that the rectangle's pixel sum is
@@ -48,7 +52,7 @@ log = logging.getLogger(__name__)
 
 BLOCK_BITS = 3
 BLOCK = 1 << BLOCK_BITS  # voxels per block edge
-LEVELS = (3, 2)  # coarse-to-fine levels with rectangles: cells of 8³ then 4³ voxels (measured best)
+LEVELS = (4, 3, 2)  # coarse-to-fine levels: runs of 8 blocks, blocks (8³), 4³ cells (measured best of 8³-4³, 8³-2³, 16³-8³-4³)
 _CHUNK = 1 << 14  # voxels projected at a time: small enough for the temporaries to stay in cache (measured 10× faster than 2²⁰)
 
 
@@ -68,6 +72,12 @@ _LOCAL = _morton_table()
 def padded_blocks(shape: tuple[int, int, int]) -> tuple[int, int, int]:
     """Blocks along (x, y, z) covering a grid of ``shape`` voxels."""
     return tuple(-(-s // BLOCK) for s in shape)  # type: ignore[return-value]
+
+
+def n_ids(shape: tuple[int, int, int]) -> int:
+    """Internal ids for a grid of ``shape``: whole blocks, rounded up to whole coarsest cells."""
+    top = 1 << (3 * max(LEVELS))
+    return -(-int(np.prod(padded_blocks(shape))) * BLOCK**3 // top) * top
 
 
 def ids_to_ijk(ids: np.ndarray, blocks: tuple[int, int, int]) -> np.ndarray:
@@ -180,7 +190,7 @@ def estimate_lut_mb(grid: VoxelGridSpec, sizes: list[tuple[int, int]]) -> float:
     (``count`` and ``thr``, int8). The build itself needs about 100 MB more
     while it runs (projection in small chunks).
     """
-    n = int(np.prod(padded_blocks(grid.shape))) * BLOCK**3
+    n = n_ids(grid.shape)
     per_cam = [8 * n + 4 * (w * h + 1) + sum(16 * (n >> (3 * lv)) for lv in LEVELS) for w, h in sizes]
     state = 2 * n + sum(n >> (3 * lv) for lv in LEVELS)  # count and thr (int8), cell thresholds
     return (sum(per_cam) + state) / 1e6
@@ -188,7 +198,7 @@ def estimate_lut_mb(grid: VoxelGridSpec, sizes: list[tuple[int, int]]) -> float:
 
 def _cell_corners(u: np.ndarray, v: np.ndarray, seen: np.ndarray, w1: int, base: int,
                   out: dict[int, np.ndarray], c: int, first: int) -> None:
-    """Write the integral-image corners of the cells of ids ``first …`` (one chunk) into ``out[lv][:, c]``."""
+    """Write the integral-image corners of the cells of ids ``first …`` (one chunk) into ``out[lv][c]``."""
     big = 2**30
     u0, v0 = np.where(seen, u, big), np.where(seen, v, big)
     u1, v1 = np.where(seen, u, -1), np.where(seen, v, -1)
@@ -203,7 +213,7 @@ def _cell_corners(u: np.ndarray, v: np.ndarray, seen: np.ndarray, w1: int, base:
         cor = np.stack([b1 + u1 + 1, b0 + u1 + 1, b1 + u0, b0 + u0])
         cor[:, none] = base
         k = first >> (3 * lv)
-        out[lv][:, c, k:k + cor.shape[1]] = cor
+        out[lv][c, :, k:k + cor.shape[1]] = cor
 
 
 def build_lut(cameras: CameraGroup, grid: VoxelGridSpec, *, max_memory_mb: float) -> CarveLUT:
@@ -225,7 +235,7 @@ def build_lut(cameras: CameraGroup, grid: VoxelGridSpec, *, max_memory_mb: float
                                      expected="fewer than 32767 pixels a side", got=f"{w}×{h}")
     t0 = time.perf_counter()
     blocks = padded_blocks(grid.shape)
-    n = int(np.prod(blocks)) * BLOCK**3
+    n = n_ids(grid.shape)
     shape = np.asarray(grid.shape)
     offsets = np.cumsum([0] + [w * h for w, h in sizes])
     integral_offsets = np.cumsum([0] + [(w + 1) * (h + 1) for w, h in sizes])
@@ -234,7 +244,7 @@ def build_lut(cameras: CameraGroup, grid: VoxelGridSpec, *, max_memory_mb: float
         raise ResourceLimitError("cameras' images too large together for the carving tables",
                                  expected="fewer than 2³¹ pixels in all", got=f"{sentinel} pixels")
     pix = np.empty((len(cameras), n), np.uint32)
-    corners = {lv: np.empty((4, len(cameras), n >> (3 * lv)), np.int32) for lv in LEVELS}
+    corners = {lv: np.empty((len(cameras), 4, n >> (3 * lv)), np.int32) for lv in LEVELS}
     for s in range(0, n, _CHUNK):  # _CHUNK is a multiple of the largest cell: cells never straddle chunks
         ids = np.arange(s, min(n, s + _CHUNK), dtype=np.int64)
         ijk = ids_to_ijk(ids, blocks)
