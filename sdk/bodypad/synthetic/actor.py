@@ -64,6 +64,11 @@ class ActorGeometry:
         return np.flatnonzero(self.solid == s)
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two (3,) vectors (np.cross is slow for single vectors)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
     n = float(np.linalg.norm(v))
     return v / n if n > 1e-9 else fallback
@@ -121,9 +126,9 @@ class Actor:
         u = _unit(neck - pelvis, Z)
         lat = (Jt[_J["left_shoulder"]] - Jt[_J["right_shoulder"]]) + (Jt[_J["left_hip"]] - Jt[_J["right_hip"]])
         l = _perp(lat, u, _perp(np.array([0.0, 1.0, 0.0]), u, np.array([1.0, 0.0, 0.0])))
-        f = np.cross(l, u)
+        f = _cross(l, u)
         l_hip = _perp(Jt[_J["left_hip"]] - Jt[_J["right_hip"]], u, l)
-        f_hip = np.cross(l_hip, u)
+        f_hip = _cross(l_hip, u)
         # upright, yawed frame of the pelvis (feet point along F)
         F = _perp(f_hip, Z, _perp(f, Z, np.array([1.0, 0.0, 0.0])))
 
@@ -165,7 +170,7 @@ class Actor:
         # neck and head
         u_h = _unit(head - neck, u)
         f_h = _perp(f, u_h, f)
-        l_h = np.cross(u_h, f_h)
+        l_h = _cross(u_h, f_h)
         add_solid("neck", "skin", [sph(neck - 0.01 * H * u, self._r(0.031, False)),
                                    sph(head - 0.035 * H * u_h, self._r(0.029, False))])
         add_solid("head", "skin", [ell(head, l_h, f_h, u_h, 0.046 * H, 0.056 * H, 0.065 * H)])
@@ -183,7 +188,7 @@ class Actor:
                       [sph(el, self._r(0.023, long)), sph(wr, self._r(0.017, False))])
             d = _unit(wr - el, -u)
             w = _perp(sgn * f if abs(d @ l) > 0.9 else l, d, f)
-            n = np.cross(d, w)
+            n = _cross(d, w)
             add_solid(f"{side}_hand", "skin", [sph(wr + 0.015 * H * d, 0.019 * H * g),
                                                 ell(wr + 0.062 * H * d, d, w, n, 0.040 * H, 0.025 * H * g, 0.012 * H * g)])
         # legs
@@ -195,7 +200,7 @@ class Actor:
             calf = kn + 0.33 * (an - kn) - 0.008 * H * fs
             add_solid(f"{side}_lower_leg", "bottom", [sph(kn, self._r(0.031)), sph(calf, self._r(0.034)),
                                                       sph(an, self._r(0.020))])
-            ws = np.cross(dsh, fs)
+            ws = _cross(dsh, fs)
             add_solid(f"{side}_foot", "shoes", [sph(an + 0.018 * H * dsh - 0.01 * H * fs, 0.022 * H),
                                                  ell(an + 0.025 * H * dsh + 0.075 * H * fs, fs, ws, dsh,
                                                      0.045 * H, 0.028 * H, 0.014 * H)])

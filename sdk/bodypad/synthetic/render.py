@@ -79,15 +79,17 @@ def background_for(camera: Camera) -> Background:
     return _background_cached(key)
 
 
-def silhouette_points(camera: Camera, geom: ActorGeometry) -> tuple[np.ndarray, np.ndarray]:
+def silhouette_points(camera: Camera, geom: ActorGeometry, Ainv: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Exact silhouettes of every ellipsoid of ``geom`` in ``camera``.
 
-    Returns ((E, K, 2) float64 pixels, (E,) bool valid); an ellipsoid is
-    invalid when the camera is inside it or any tangent point lies behind it.
+    ``Ainv`` (E, 3, 3) the inverse axes, if already computed. Returns ((E, K, 2)
+    float64 pixels, (E,) bool valid); an ellipsoid is invalid when the camera
+    is inside it or any tangent point lies behind it.
     """
     C = camera.centre
     A = geom.axes
-    Ainv = np.linalg.inv(A)
+    if Ainv is None:
+        Ainv = np.linalg.inv(A)
     o = np.einsum("eij,ej->ei", Ainv, C - geom.centres)
     n2 = np.sum(o * o, axis=1)
     valid = n2 > 1.0 + 1e-6
@@ -189,7 +191,7 @@ class Renderer:
         out_im: list[np.ndarray | None] = []
         out_lab: list[np.ndarray] = []
         out_sh: list[np.ndarray] = []
-        actors = [(g, p) for g, p in ((player, True), (bystander, False)) if g is not None]
+        actors = [(g, p, np.linalg.inv(g.axes)) for g, p in ((player, True), (bystander, False)) if g is not None]
         for c, cam in enumerate(self.cameras):
             w, h = cam.size
             g = float(gains[c])
@@ -202,8 +204,8 @@ class Renderer:
             dark_roi = self._apply_shadow(c, img, ras) if ras is not None else None
             draws: list[tuple[float, np.ndarray, int, np.ndarray | None]] = []
             scale = float(1 << _SHIFT)
-            for geom, is_player in actors:
-                uv, valid = silhouette_points(cam, geom)
+            for geom, is_player, Ainv in actors:
+                uv, valid = silhouette_points(cam, geom, Ainv)
                 pts = (np.clip(np.nan_to_num(uv), -1e5, 1e5) * scale).astype(np.int32)
                 zc = cam.to_camera(geom.centres)[:, 2]
                 ns = geom.n_solids
