@@ -82,8 +82,8 @@ def bench_carve(voxel_m: float, masks_sequence: Sequence[Masks], cameras: Camera
     machine is shared), "ms_full",
     "ms_incremental" (each path forced; all three interleaved frame by frame), "naive_ms" (median of
     cv2.projectPoints of every voxel centre each frame, over
-    ``naive_frames`` frames of the same sequence), "speedup" (naive_ms /
-    ms), "lut_build_s", "lut_mb", "voxels", "hull_voxels_median",
+    ``naive_frames`` frames of the same sequence; None if 0), "speedup"
+    (naive_ms / ms), "lut_build_s", "lut_mb", "voxels", "hull_voxels_median",
     "frames", "paths" (frames per path in the auto run)}``.
     """
     grid = _grid(cameras, voxel_m, bounds)
@@ -113,17 +113,19 @@ def bench_carve(voxel_m: float, masks_sequence: Sequence[Masks], cameras: Camera
     ms = med["auto"]
     paths = dict(carver.stats.auto_choices)
     paths["full"] -= 1  # the untimed start-up frame
-    centres = grid.centres()
-    step = max(1, len(frames) // max(1, naive_frames))
-    naive_ms = _median_ms(lambda m: naive_carve(cameras, centres, m, tolerance=cfg.tolerance,
-                                                   min_views=cfg.min_views), frames[::step][:naive_frames])
+    naive_ms = None
+    if naive_frames > 0:
+        centres = grid.centres()
+        step = max(1, len(frames) // naive_frames)
+        naive_ms = _median_ms(lambda m: naive_carve(cameras, centres, m, tolerance=cfg.tolerance,
+                                                       min_views=cfg.min_views), frames[::step][:naive_frames])
     return {
         "ms": ms,
         "cpu_ms": float(np.median(cpu) * 1e3),
         "ms_full": med["full"],
         "ms_incremental": med["incremental"],
         "naive_ms": naive_ms,
-        "speedup": naive_ms / ms if ms > 0 else float("inf"),
+        "speedup": None if naive_ms is None else naive_ms / ms,
         "lut_build_s": carver.stats.lut_build_s,
         "lut_mb": carver.stats.lut_mb,
         "state_mb": carver.stats.state_mb,
