@@ -181,3 +181,21 @@ def test_bad_points_and_files(tmp_path: Path) -> None:
     (tmp_path / "n.bvh").write_text("hello")
     with pytest.raises(MotionError, match="not a BVH"):
         load_motion(tmp_path / "n.bvh")
+
+
+def test_the_motion_file_model_agrees_with_the_loader(drifting_motion, tmp_path: Path) -> None:
+    from pydantic import ValidationError
+
+    from bodypad.models.motion import MotionFile
+
+    path, src = drifting_motion
+    doc = json.loads(path.read_text())
+    m = MotionFile.model_validate(doc)            # extra keys ("units", "note") are ignored
+    assert m.fps == 30.0 and len(m.frames) == len(src)
+    del doc["frames"][3]["right_knee"]
+    with pytest.raises(ValidationError, match="right_knee"):
+        MotionFile.model_validate(doc)
+    p = tmp_path / "m.json"
+    p.write_text(json.dumps(doc))
+    with pytest.raises(MotionError):
+        load_motion(p)
