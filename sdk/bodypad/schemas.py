@@ -19,6 +19,7 @@ def schema_models() -> dict[str, Any]:
     from bodypad.models.events import EventAdapter
     from bodypad.models.grammar import GrammarSpec
     from bodypad.models.grid import VoxelGridSpec
+    from bodypad.models.motion import MotionFile
     from bodypad.models.pose import Pose
     from bodypad.models.rig_file import RigFile
     from bodypad.models.skeleton import SkeletonFrame
@@ -34,6 +35,7 @@ def schema_models() -> dict[str, Any]:
         "event": EventAdapter,
         "pad-config": PadConfig,
         "grammar": GrammarSpec,
+        "motion-file": MotionFile,
     }
 
 
