@@ -118,3 +118,11 @@ def test_given_phases_keep_their_exact_timing() -> None:
     assert w.n_frames == int((1.0 + 0.3 + 1.0 + 0.4 + 1.2) * 25)
     ph = w.truth_phases()
     assert ph[24] == "arms_down" and ph[25] == "arms_down->ypose" and ph[33] == "ypose" and ph[58] == "ypose->bow"
+
+
+def test_drawing_on_a_frame_changes_nothing_later(small) -> None:
+    w = World("man", motion="commands", size=small, seconds=3.0)
+    a = w.frame(60)
+    a[0][:] = 0
+    images, truth = w.render(60)
+    assert images[0].any() and truth.player_masks[0].any()

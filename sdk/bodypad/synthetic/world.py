@@ -250,8 +250,11 @@ class World:
         return out
 
     def frame(self, i: int) -> list[np.ndarray]:
-        """The images of frame set ``i``: one (H, W, 3) uint8 BGR array per camera (no truth)."""
-        return list(self._render(i, True).images)
+        """The images of frame set ``i``: one (H, W, 3) uint8 BGR array per camera (no truth).
+
+        The arrays are the caller's: drawing on them changes no later frame.
+        """
+        return [im.copy() for im in self._render(i, True).images]
 
     def truth(self, i: int) -> Truth:
         """The truth of frame set ``i`` (draws the masks; no images)."""
@@ -260,7 +263,7 @@ class World:
     def render(self, i: int) -> tuple[list[np.ndarray], Truth]:
         """(images, truth) of frame set ``i``."""
         out = self._render(i, True)
-        return list(out.images), self._truth(i, out)
+        return [im.copy() for im in out.images], self._truth(i, out)
 
     def _truth(self, i: int, out) -> Truth:
         i = self._check(i)
