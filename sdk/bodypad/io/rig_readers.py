@@ -178,16 +178,22 @@ def read_opencv(path: Path) -> dict[str, Any]:
     ``image_size`` = [w, h]), and optionally ``R`` (3×3 rotation matrix or a
     Rodrigues 3-vector) or ``rvec``, with ``T`` / ``tvec`` in metres.
     """
+    if not path.read_bytes().strip():  # OpenCV's binding raises a bare SystemError on an empty file
+        raise RigError("file is empty", file=path, expected="an OpenCV FileStorage YAML/XML calibration")
     try:
         fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ | cv2.FILE_STORAGE_FORMAT_AUTO)
-    except cv2.error as exc:
-        raise RigError(f"not a readable OpenCV FileStorage file: {str(exc).strip().splitlines()[-1]}",
-                       file=path) from None
+    except (cv2.error, SystemError) as exc:
+        lines = str(exc).strip().splitlines() or ["unreadable"]
+        raise RigError(f"not a readable OpenCV FileStorage file: {lines[-1]}", file=path) from None
     try:
         if not fs.isOpened():
             raise RigError("cannot open as OpenCV FileStorage", file=path)
         root = fs.root()
-        tree = _node(root)
+        try:
+            tree = _node(root)
+        except (UnicodeDecodeError, SystemError, cv2.error) as exc:  # bytes OpenCV parsed but Python cannot read
+            raise RigError("unreadable value in the OpenCV FileStorage file", file=path,
+                           expected="UTF-8 text", got=f"{type(exc).__name__}: {str(exc)[:60]}") from None
         if not isinstance(tree, dict):
             raise RigError("top level must be a map", file=path, expected="camera_matrix … or one map per camera",
                            got=type(tree).__name__)
