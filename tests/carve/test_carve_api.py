@@ -33,6 +33,7 @@ def test_hull_fields_describe_the_player(small):
     assert hull.indices.dtype == np.int32 and hull.indices.shape == (len(hull), 3)
     assert hull.centres.dtype == np.float64 and hull.centres.shape == (len(hull), 3)
     assert hull.views.dtype == np.uint8 and hull.n_views == 4 and hull.voxel_m == GRID.voxel_m
+    assert hull.indices.flags.c_contiguous and hull.centres.flags.c_contiguous
     np.testing.assert_allclose(hull.centres, GRID.index_to_centre(hull.indices))
     assert np.all(hull.views == 4)  # every camera sees the whole volume here, tolerance 0
     lo, hi = hull.centres.min(axis=0), hull.centres.max(axis=0)

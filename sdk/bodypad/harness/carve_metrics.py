@@ -25,6 +25,9 @@ Masks = Sequence[np.ndarray | None]
 
 
 def _grid(cameras: CameraGroup, voxel_m: float, bounds) -> VoxelGridSpec:
+    """The grid over ``bounds`` ((lo), (hi)) metres — e.g. ``world.play_volume`` — or derived from the cameras."""
+    if bounds is not None:
+        bounds = tuple(tuple(float(x) for x in v) for v in bounds)
     cfg = CarveConfig(voxel_m=voxel_m, bounds=bounds)
     return default_grid(cameras.to_rig(), cfg)
 

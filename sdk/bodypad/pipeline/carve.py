@@ -322,9 +322,8 @@ class Carver:
 
     # ---------------------------------------------------------------- output
     def _hull(self, ids: np.ndarray, views: np.ndarray, n_views: int) -> Hull:
-        ijk_t = self.lut.ijk_T(ids)
-        return Hull(indices=ijk_t.T, centres=self.lut.centres_T(ijk_t).T, views=views, n_views=n_views,
-                    voxel_m=self.grid.voxel_m)
+        ijk, centres = self.lut.ijk_and_centres(ids)
+        return Hull(indices=ijk, centres=centres, views=views, n_views=n_views, voxel_m=self.grid.voxel_m)
 
     def _record(self, path: str, ms: float, work: int) -> None:
         s = self.stats

@@ -148,7 +148,7 @@ class CarveLUT:
     corners: dict[int, np.ndarray]
     build_s: float
     extra: dict[str, float] = field(default_factory=dict)
-    _origin: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
+    _origin: tuple | None = field(default=None, repr=False)
 
     @property
     def nbytes(self) -> int:
@@ -158,28 +158,30 @@ class CarveLUT:
     def mb(self) -> float:
         return self.nbytes / 1e6
 
-    def ijk_T(self, ids: np.ndarray) -> np.ndarray:
-        """(M,) internal ids → (3, M) int32 grid indices (rows i, j, k), from small per-block tables."""
+    def ijk_and_centres(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(M,) internal ids → ((M, 3) int32 grid indices, (M, 3) float64 centres, metres, world).
+
+        From small tables (block origins, in-block offsets, per-axis centre
+        coordinates) that stay in cache, written column by column.
+        """
         if self._origin is None:
             nb = int(np.prod(self.blocks))
             org = np.stack(np.unravel_index(np.arange(nb), self.blocks)).astype(np.int32) * BLOCK
-            self._origin = (np.ascontiguousarray(org), np.ascontiguousarray(_LOCAL.T))
-        org, loc = self._origin
+            axes = tuple(self.grid.lo[a] + (np.arange(self.grid.shape[a]) + 0.5) * self.grid.voxel_m
+                         for a in range(3))
+            self._origin = (np.ascontiguousarray(org), np.ascontiguousarray(_LOCAL.T), axes)
+        org, loc, axes = self._origin
         ids = np.asarray(ids)
         b = ids >> (3 * BLOCK_BITS)
         lo = ids & (BLOCK**3 - 1)
-        out = np.empty((3, len(ids)), np.int32)
+        ijk = np.empty((len(ids), 3), np.int32)
+        cen = np.empty((len(ids), 3), np.float64)
         for a in range(3):
-            np.add(org[a].take(b), loc[a].take(lo), out=out[a])
-        return out
-
-    def centres_T(self, ijk_T: np.ndarray) -> np.ndarray:
-        """(3, M) int grid indices → (3, M) float64 voxel centres, metres, world."""
-        out = np.empty(ijk_T.shape, np.float64)
-        for a in range(3):
-            axis = self.grid.lo[a] + (np.arange(self.grid.shape[a]) + 0.5) * self.grid.voxel_m
-            np.take(axis, ijk_T[a], out=out[a])
-        return out
+            col = org[a].take(b)
+            col += loc[a].take(lo)
+            ijk[:, a] = col
+            cen[:, a] = axes[a].take(col)
+        return ijk, cen
 
 
 def estimate_lut_mb(grid: VoxelGridSpec, sizes: list[tuple[int, int]]) -> float:
