@@ -41,6 +41,8 @@ class FitConfig(StrictModel):
     # --- torso (§5.3) ---
     torso_iterations: int = Field(default=6, ge=1, description="Axis refinement iterations of the torso cylinder.")
     torso_elliptic: bool = Field(default=True, description="Label torso voxels with the measured width × depth ellipse (beyond the paper's circle of the mean radius).")
+    arms_clear_deg: float = Field(default=50.0, gt=0, lt=180, description="The torso's width and depth are measured only in frames where both upper arms are raised at least this far from hanging, degrees.")
+    torso_label_width: float = Field(default=0.85, gt=0.3, le=1.5, description="Torso voxels are those inside this fraction of the measured half-width, so that arms held against the torso keep their voxels.")
     torso_bottom_margin: float = Field(default=0.06, ge=0, le=0.2, description="Torso voxels extend this far below the pelvis (the hips), as a fraction of the stature.")
     orientation_smoothing: float = Field(default=0.5, ge=0, lt=1, description="Weight of the previous frame in the torso's left-right direction.")
     # --- shoulders (§5.4) ---
@@ -53,6 +55,7 @@ class FitConfig(StrictModel):
     limb_mode: Literal["tracked", "paper"] = Field(
         default="tracked", description="Where the first sphere of each limb segment goes: along last frame's direction ('tracked') or the paper's fixed placement.")
     sphere_margin: float = Field(default=1.3, gt=0.5, le=3, description="Tracked spheres' radius, in half segment lengths.")
+    limb_retry_support: float = Field(default=0.6, ge=0, le=5, description="A tracked limb whose segments hold fewer voxels than this fraction of their cylinders' volume is searched again the paper's way on its side of the body.")
     end_from_extremity: bool = Field(default=False, description="Place hands and feet from the limb's extremity (fingertips, sole) less the hand length / ankle height, then the middle joint by two-bone IK (beyond the paper).")
     max_joint_speed_m_s: float = Field(default=6.0, gt=0, description="A joint moving faster than this is an impossible jump: the previous displacement is applied instead, m/s.")
     max_elbow_flexion_deg: float = Field(default=165.0, gt=0, le=180, description="Joint limit of elbow and knee flexion, degrees.")

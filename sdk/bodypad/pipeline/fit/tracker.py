@@ -205,9 +205,14 @@ class Tracker:
         w = cfg.orientation_smoothing
         lat = unit((1 - w) * lat + w * st.lateral)
         lat = unit(lat - (lat @ axis_down) * axis_down)
-        md.half_width.add(shape.half_width)
-        md.half_depth.add(shape.half_depth)
-        hw = md.half_width.value if cfg.torso_elliptic else md.torso_r
+        # the torso is measured only while both arms are held away from it (a T-pose, arms to the side or up),
+        # so that arms hanging beside it are not counted as torso
+        clear = all(name in st.dirs and float(st.dirs[name][0] @ axis_down) < np.cos(np.radians(cfg.arms_clear_deg))
+                    for name in ("left_arm", "right_arm")) and not st.fresh
+        if clear:
+            md.half_width.add(shape.half_width)
+            md.half_depth.add(shape.half_depth)
+        hw = (md.half_width.value if cfg.torso_elliptic else md.torso_r) * cfg.torso_label_width
         hd = md.half_depth.value if cfg.torso_elliptic else md.torso_r
         tmask = free & ts.torso_mask(pts, neck, axis_down, md.torso_length.value, lat, hw, hd,
                                      bottom_margin=cfg.torso_bottom_margin * md.stature)
@@ -283,10 +288,24 @@ class Tracker:
                 out_dir = axis_down
                 offset = R1
             prev_dirs = st.dirs.get(name) if not st.fresh else None
-            fit = lb.fit_limb(pts[sel], root, out_dir, L1=L1, L2=L2, R1=R1, R2=R2, offset=offset,
-                              prev_dirs=prev_dirs, mode=cfg.limb_mode, sphere_margin=cfg.sphere_margin,
-                              end_offset=(md.hand_length if name.endswith("arm") else md.ankle_height)
-                              if cfg.end_from_extremity else None)
+            kw = dict(L1=L1, L2=L2, R1=R1, R2=R2, offset=offset, sphere_margin=cfg.sphere_margin,
+                      end_offset=(md.hand_length if name.endswith("arm") else md.ankle_height)
+                      if cfg.end_from_extremity else None)
+            fit = lb.fit_limb(pts[sel], root, out_dir, prev_dirs=prev_dirs, mode=cfg.limb_mode, **kw)
+            expected = (np.pi * (R1 * R1 * L1 + R2 * R2 * L2)) / self.grid.voxel_m ** 3 / self._stride
+            support = int(fit.upper_mask.sum() + fit.lower_mask.sum())
+            if prev_dirs is not None and support < cfg.limb_retry_support * expected:
+                # validation (beyond the paper): a limb that lost its voxels is searched again the paper's
+                # way (any direction) among the free voxels on its own side of the body
+                d = pts[idx_free] - joints[J["neck"]]
+                side = lat if name.startswith("left") else -lat
+                s_ax = d @ axis_down
+                band = (s_ax < md.torso_length.value + 0.1) if name.endswith("arm") else (s_ax > md.torso_length.value - 0.1)
+                alt = idx_free[((d @ side) > 0) & band]
+                alt = alt[np.einsum("ij,ij->i", pts[alt] - root, pts[alt] - root) <= reach[name] ** 2]
+                fit2 = lb.fit_limb(pts[alt], root, out_dir, prev_dirs=None, mode="paper", **kw)
+                if int(fit2.upper_mask.sum() + fit2.lower_mask.sum()) > support:
+                    fit, sel = fit2, alt
             joints[J[mname]] = fit.mid
             joints[J[e]] = fit.end
             exp1 = np.pi * R1 * R1 * 2 * R1 / self.grid.voxel_m ** 3 / self._stride
