@@ -152,3 +152,17 @@ def test_wave_is_a_temporal_gesture_from_the_skeleton_history():
 
     assert hist(lambda i: 60 + 20 * np.sin(i / 25 * 2 * np.pi * 2.0)) == ["wave"]  # 2 Hz swing: one gesture
     assert hist(lambda i: 60.0) == []  # a raised, still hand is no wave
+
+
+def test_release_stops_a_brief_misreading_from_repeating_a_command():
+    poses = [Y_POSE] * 20 + [REST] * 3 + [Y_POSE] * 20 + [REST] * 10 + [Y_POSE] * 10
+    plain = run(PatternGrammar(paper_grammar_spec(), InterpretConfig()), poses)
+    held = run(PatternGrammar(paper_grammar_spec(), InterpretConfig(release_s=0.2)), poses)
+    assert [f for f, _ in plain] == [8, 31, 61]
+    assert [f for f, _ in held] == [8, 61]  # 3 frames (0.12 s) away is not leaving; 10 frames is
+
+
+def test_a_gap_up_to_gap_s_does_not_break_a_hold():
+    poses = [Y_POSE] * 5 + [None] * 2 + [Y_POSE] * 10
+    assert run(PatternGrammar(paper_grammar_spec(), InterpretConfig()), poses) == [(7 + 8, "yes")]
+    assert run(PatternGrammar(paper_grammar_spec(), InterpretConfig(gap_s=0.1)), poses) == [(8, "yes")]

@@ -95,3 +95,12 @@ def test_thresholds_come_from_the_config():
     assert classify_pose(j, InterpretConfig(arm_up_deg=15)).left_arm == "up"
     with pytest.raises(ValueError):
         InterpretConfig(arm_up_deg=10, arm_side_deg=-5 + 20)  # side above up makes no sense
+
+
+def test_optional_lift_rule_keeps_a_crouch_standing():
+    crouch = figure(left_leg=(60, 0), right_leg=(60, 0))  # both thighs forward, feet level
+    assert classify_pose(crouch).left_leg == "up"
+    lifted = InterpretConfig(leg_lift_m=0.08)
+    assert classify_pose(crouch, lifted).as_tuple()[:2] == ("down", "down")
+    knee = figure(left_leg=(70, 0))  # one knee raised: that foot is well above the other
+    assert classify_pose(knee, lifted).as_tuple()[:2] == ("up", "down")

@@ -77,6 +77,7 @@ class CommandRule(StrictModel):
     pattern: PosePattern = Field(description="Pose pattern (per limb a value or '*'), or a list of 5 values.")
     hold_s: float | None = Field(default=None, ge=0, le=5, description="Hold time, seconds; default InterpretConfig.hold_s.")
     cooldown_s: float | None = Field(default=None, ge=0, le=60, description="Minimum time between firings, seconds; default InterpretConfig.cooldown_s.")
+    release_s: float | None = Field(default=None, ge=0, le=5, description="The pattern must be left this long before it can fire again, seconds; default InterpretConfig.release_s.")
     description: str = ""
 
 

@@ -126,10 +126,11 @@ class Grammar(abc.ABC):
 
 
 class _RuleState:
-    __slots__ = ("since", "latched", "last_fire")
+    __slots__ = ("since", "miss_start", "latched", "last_fire")
 
     def __init__(self) -> None:
-        self.since: float | None = None  # time the pattern started to hold
+        self.since: float | None = None  # time the current hold began
+        self.miss_start: float | None = None  # first frame of the current run of non-matching frames
         self.latched = False  # fired during this hold; wait for the pattern to be left
         self.last_fire = -float("inf")
 
@@ -137,40 +138,53 @@ class _RuleState:
 class PatternGrammar(Grammar):
     """A declarative grammar: pose patterns that must hold for a time.
 
-    A rule fires at the first frame where its pattern has held continuously
-    for ``hold_s`` (measured from the first frame it held), then not again
-    until the pattern stops holding, and not within ``cooldown_s`` of its
-    last firing. A frame without a pose breaks a hold.
+    A rule fires at the first frame where its pattern has held for ``hold_s``
+    (measured from the first frame it held), then not again until the
+    pattern has been left for at least ``release_s``, and not within
+    ``cooldown_s`` of its last firing. Leaving the pattern for at most
+    ``gap_s`` does not break a hold (a dropped or misread frame); a longer
+    absence — or a frame without a pose beyond the gap — does.
     """
 
     def __init__(self, spec: GrammarSpec, config: InterpretConfig | None = None) -> None:
         super().__init__(config)
         self.spec = spec
         self.name = spec.name
-        self._rules: list[tuple[CommandRule, float, float]] = [
-            (r, self.config.hold_s if r.hold_s is None else r.hold_s,
-             self.config.cooldown_s if r.cooldown_s is None else r.cooldown_s)
+        c = self.config
+        self._rules: list[tuple[CommandRule, float, float, float]] = [
+            (r, c.hold_s if r.hold_s is None else r.hold_s,
+             c.cooldown_s if r.cooldown_s is None else r.cooldown_s,
+             c.release_s if r.release_s is None else r.release_s)
             for r in spec.commands
         ]
         self._state = [_RuleState() for _ in self._rules]
 
     def update(self, obs: Observation, history: History | None = None) -> list[CommandEvent]:
         out = []
-        for (rule, hold, cooldown), st in zip(self._rules, self._state):
+        gap = self.config.gap_s
+        t = obs.t
+        for (rule, hold, cooldown, release), st in zip(self._rules, self._state):
             if not rule.pattern.matches(obs.pose):
-                st.since, st.latched = None, False
+                if st.miss_start is None:
+                    st.miss_start = t
                 continue
+            if st.miss_start is not None:  # back after an absence of t - miss_start
+                absent = t - st.miss_start
+                if absent > gap + EPS_S:
+                    st.since = None
+                if absent >= max(release, gap) - EPS_S:
+                    st.latched = False
+                st.miss_start = None
             if st.since is None:
-                st.since = obs.t
-            if (not st.latched and obs.t - st.since >= hold - EPS_S
-                    and obs.t - st.last_fire >= cooldown - EPS_S):
-                st.latched, st.last_fire = True, obs.t
+                st.since = t
+            if not st.latched and t - st.since >= hold - EPS_S and t - st.last_fire >= cooldown - EPS_S:
+                st.latched, st.last_fire = True, t
                 out.append(self.fire(obs, rule.name, pose=obs.pose))
         return out
 
     def onsets(self) -> dict[str, float | None]:
-        """Per command, the time its current hold began (``None`` if its pattern does not hold)."""
-        return {r.name: st.since for (r, _, _), st in zip(self._rules, self._state)}
+        """Per command, the time its current hold began (``None`` if its pattern does not hold now)."""
+        return {r.name: (st.since if st.miss_start is None else None) for (r, *_), st in zip(self._rules, self._state)}
 
     def reset(self) -> None:
         self._state = [_RuleState() for _ in self._rules]

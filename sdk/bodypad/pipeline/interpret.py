@@ -51,7 +51,8 @@ class PoseAngles:
     ``*_arm_azimuth`` angle of its horizontal part from straight out sideways
     (0 out sideways, 90 forward or back, 180 across the body).
     Legs (gravity frame, body's facing): ``*_leg_flex`` thigh swung forward of
-    hanging vertical; ``*_leg_abd`` swung out sideways.
+    hanging vertical; ``*_leg_abd`` swung out sideways; ``*_leg_lift`` the
+    foot's height above the other foot, metres (not degrees).
     Torso: ``torso_lean`` spine leaning forward of vertical.
     """
 
@@ -66,6 +67,8 @@ class PoseAngles:
     right_leg_flex: float
     right_leg_abd: float
     torso_lean: float
+    left_leg_lift: float = 0.0
+    right_leg_lift: float = 0.0
 
 
 def _unit(v: np.ndarray) -> np.ndarray | None:
@@ -123,7 +126,8 @@ def pose_angles(joints: np.ndarray) -> PoseAngles | None:
     la, ra = arm("left", 1.0), arm("right", -1.0)
     ll, rl = leg("left", 1.0), leg("right", -1.0)
     lean = _deg(math.atan2(float(spine @ fwd_h), float(spine @ _Z)))
-    return PoseAngles(*la, *ra, *ll, *rl, lean)
+    lift = float(j[_J["left_foot"], 2] - j[_J["right_foot"], 2])
+    return PoseAngles(*la, *ra, *ll, *rl, lean, lift, -lift)
 
 
 def _above(x: float, th: float, was: bool | None, margin: float) -> bool:
@@ -150,9 +154,12 @@ def _arm_value(elev: float, elev_w: float, az: float, prev: str | None, c: Inter
     return "down"
 
 
-def _leg_value(flex: float, abd: float, prev: str | None, c: InterpretConfig) -> str:
+def _leg_value(flex: float, abd: float, lift: float, prev: str | None, c: InterpretConfig) -> str:
     m = c.hysteresis_deg
     was = (lambda v: None if prev is None else prev == v)
+    if c.leg_lift_m is not None and not _above(lift, c.leg_lift_m, None if prev is None else prev != "down",
+                                               c.hysteresis_lift_m):
+        return "down"  # standing on it: a crouch or a wide stance keeps both feet down
     up = _above(flex, c.leg_up_deg, was("up"), m)
     side = _above(abd, c.leg_side_deg, was("side"), m)
     if up and side:  # both: the one crossed by more (relative to its threshold)
@@ -166,8 +173,8 @@ def classify_angles(a: PoseAngles, config: InterpretConfig | None = None, *, pre
     p = previous
     torso_was = None if p is None else p.torso == "forward"
     return _pose(
-        _leg_value(a.left_leg_flex, a.left_leg_abd, p and p.left_leg, c),
-        _leg_value(a.right_leg_flex, a.right_leg_abd, p and p.right_leg, c),
+        _leg_value(a.left_leg_flex, a.left_leg_abd, a.left_leg_lift, p and p.left_leg, c),
+        _leg_value(a.right_leg_flex, a.right_leg_abd, a.right_leg_lift, p and p.right_leg, c),
         _arm_value(a.left_arm_elev, a.left_arm_elev_world, a.left_arm_azimuth, p and p.left_arm, c),
         _arm_value(a.right_arm_elev, a.right_arm_elev_world, a.right_arm_azimuth, p and p.right_arm, c),
         "forward" if _above(a.torso_lean, c.torso_forward_deg, torso_was, c.hysteresis_deg) else "up",

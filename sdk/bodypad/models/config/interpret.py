@@ -16,9 +16,13 @@ own facing direction: "standing on a leg" and "bending forward from
 vertical" are statements about gravity, and a bow would otherwise read as
 both knees raised.
 
+Optionally (``leg_lift_m``), a leg counts as up or side only when its foot
+is lifted above the other foot: "down" then means standing on it, so a
+crouch keeps both legs down.
+
 Each boundary has a hysteresis margin: to leave the current value the
-angle must cross the boundary by ``hysteresis_deg``, so a limb held near a
-boundary does not flicker.
+angle must cross the boundary by ``hysteresis_deg`` (lifts by
+``hysteresis_lift_m``), so a limb held near a boundary does not flicker.
 """
 
 from __future__ import annotations
@@ -35,6 +39,15 @@ class InterpretConfig(StrictModel):
 
     hold_s: float = Field(default=0.3, ge=0, le=5, description="A pose must hold this long to fire, seconds.")
     cooldown_s: float = Field(default=0.0, ge=0, le=60, description="Minimum time between two firings of one command, seconds.")
+    release_s: float = Field(
+        default=0.0, ge=0, le=5,
+        description="After firing, the pattern must be left at least this long before it can fire again, seconds "
+                    "(a brief misreading inside a long hold does not repeat the command).",
+    )
+    gap_s: float = Field(
+        default=0.0, ge=0, le=1,
+        description="A hold survives the pattern being left (or the pose missing) for at most this long, seconds.",
+    )
     grammar: str = Field(
         default="default",
         description="Grammar used when bodypad.open() is given none: a registered grammar name or a grammar file path.",
@@ -63,6 +76,15 @@ class InterpretConfig(StrictModel):
     leg_side_deg: float = Field(
         default=22.0, ge=5, le=89,
         description="Leg side: the thigh is swung out sideways from vertical by more than this.",
+    )
+    leg_lift_m: float | None = Field(
+        default=None, ge=0, le=1,
+        description="If set: a leg is up or side only when its foot is this much higher than the other foot, "
+                    "metres (else the player stands on it: a crouch or a wide stance keeps the legs down). "
+                    "Off by default: on real motion (BVH) it turns walking bent over into many short bows.",
+    )
+    hysteresis_lift_m: float = Field(
+        default=0.03, ge=0, le=0.5, description="Hysteresis margin of leg_lift_m, metres.",
     )
     torso_forward_deg: float = Field(
         default=35.0, ge=5, le=89,
