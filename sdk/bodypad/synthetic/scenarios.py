@@ -35,7 +35,7 @@ from bodypad.errors import BodypadInputError
 from bodypad.synthetic.actor import Actor, ActorGeometry
 from bodypad.synthetic.motion import P, forward_kinematics, key_pose_params
 from bodypad.synthetic.subjects import get_subject
-from bodypad.synthetic.timeline import _gait
+from bodypad.synthetic.timeline import add_gait
 
 if TYPE_CHECKING:
     from bodypad.synthetic.world import World
@@ -147,7 +147,7 @@ class ScenarioTrack:
                 q = key_pose_params("arms_down")
                 q[P["root_x"]], q[P["root_y"]] = mid + (s - 0.5) * 3.2 * along
                 q[P["yaw"]] = math.atan2(along[1], along[0])
-                q = _gait(q, 2 * math.pi * (t[i] - t0) / 1.05, 1.0)
+                q = add_gait(q, 2 * math.pi * (t[i] - t0) / 1.05, 1.0)
                 self._by_joints[int(i)] = forward_kinematics(q, subj)
                 by_on[i] = True
         ev: list[list[str]] = [[] for _ in range(F)]

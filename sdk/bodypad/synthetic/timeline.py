@@ -23,7 +23,7 @@ from bodypad.models.pose import Pose
 from bodypad.synthetic.motion import P, Phase, forward_kinematics, key_pose_label, key_pose_params, min_jerk
 from bodypad.synthetic.subjects import Subject
 
-__all__ = ["Timeline", "Segment"]
+__all__ = ["Timeline", "Segment", "add_gait"]
 
 _STRIDE_S = 1.1          # one gait cycle (two steps), seconds
 _WALK_RADIUS_M = 0.3
@@ -48,7 +48,7 @@ class Segment:
     turn_sign: float = 1.0
 
 
-def _gait(q: np.ndarray, cycle: float, env: float, amp_deg: float = 20.0) -> np.ndarray:
+def add_gait(q: np.ndarray, cycle: float, env: float, amp_deg: float = 20.0) -> np.ndarray:
     """Add a stepping gait to ``q`` (a copy): ``cycle`` in radians, ``env`` in [0, 1] its strength."""
     q = q.copy()
     if env <= 0:
@@ -158,12 +158,12 @@ class Timeline:
             q[P["root_x"]], q[P["root_y"]] = pos
             q[P["yaw"]] = yaw0 + theta
             env = min(1.0, tau / 0.5, max(hold - tau, 0.0) / 0.5)
-            q = _gait(q, 2 * math.pi * tau / _STRIDE_S, env)
+            q = add_gait(q, 2 * math.pi * tau / _STRIDE_S, env)
         elif name == "turn":
             turn = seg.turn_sign * (math.pi if hold >= 2.5 else math.pi / 2)
             q[P["yaw"]] = seg.q0[P["yaw"]] + turn * float(min_jerk(tau / hold))
             env = min(1.0, tau / 0.4, max(hold - tau, 0.0) / 0.4)
-            q = _gait(q, 2 * math.pi * tau / _STRIDE_S, env, amp_deg=10.0)
+            q = add_gait(q, 2 * math.pi * tau / _STRIDE_S, env, amp_deg=10.0)
         elif name == "idle":
             q[P["root_x"]] += 0.02 * math.sin(2 * math.pi * tau / 3.7)
             q[P["root_y"]] += 0.015 * math.sin(2 * math.pi * tau / 5.3)
@@ -192,7 +192,7 @@ class Timeline:
         if moved > 0.25 or turned > math.radians(45):
             dur = seg.end - seg.start
             cycles = max(1, round(dur / _STRIDE_S))
-            q = _gait(q, 2 * math.pi * cycles * s, math.sin(math.pi * s))
+            q = add_gait(q, 2 * math.pi * cycles * s, math.sin(math.pi * s))
         return q
 
     def joints(self, t: float) -> np.ndarray:
