@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -10,20 +9,11 @@ import cv2
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))
+from bodypad.cli import main
+from bodypad.io.rigfile import save_rig
+from bodypad.synthetic.rig import make_rig
 
-from bodypad.cli import main  # noqa: E402
-from bodypad.io.rigfile import save_rig  # noqa: E402
-from bodypad.synthetic.rig import make_rig  # noqa: E402
-
-TINY = (64, 48)
-
-
-@dataclass
-class CliResult:
-    rc: int
-    err: str
-    out: str
+from .helpers import TINY, CliResult
 
 
 @pytest.fixture
@@ -40,17 +30,6 @@ def cli(capsys):
         return CliResult(rc, cap.err, cap.out)
 
     return run
-
-
-def assert_input_error(res: CliResult, *names: str) -> str:
-    """Exit 2, one line on stderr naming each of ``names``, no traceback; returns that line."""
-    assert res.rc == 2, (res.rc, res.err)
-    assert "Traceback" not in res.err
-    lines = [ln for ln in res.err.splitlines() if ln.strip() and not ln.startswith("bodypad: WARNING")]
-    assert len(lines) == 1, res.err
-    for n in names:
-        assert n in lines[0], (n, lines[0])
-    return lines[0]
 
 
 @dataclass

@@ -23,7 +23,7 @@ from bodypad.capture.live import LiveBackend
 from bodypad.capture.record import session_sources
 from bodypad_recorded.recording import open_recording
 from bodypad.synthetic.rig import make_rig
-from scenes import bodypad_threads, null_pipeline, wait_no_bodypad_threads
+from .scenes import bodypad_threads, null_pipeline, wait_no_bodypad_threads
 
 SOURCE = "synthetic://?cameras=2&width=64&height=48&seconds=60&realtime=1"
 

@@ -18,7 +18,7 @@ from bodypad.io.rigfile import load_rig, save_rig
 from bodypad.models.config import load_config
 from bodypad.pipeline.grammars import load_grammar_spec
 from bodypad.synthetic.rig import make_rig
-from conftest import assert_input_error
+from .helpers import assert_input_error
 
 GOOD_CAM = """
 [cam_01]

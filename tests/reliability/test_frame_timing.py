@@ -20,7 +20,7 @@ from bodypad.capture.sync import Synchronizer, TimedFrame
 from bodypad.errors import SourceError
 from bodypad.models.config.capture import CaptureConfig
 from bodypad.synthetic.rig import make_rig
-from scenes import null_pipeline, wait_no_bodypad_threads
+from .scenes import null_pipeline, wait_no_bodypad_threads
 
 N = 60
 LATE = {20, 40}  # camera 2 stalls, then hands over a frame stamped inside windows already closed

@@ -8,7 +8,7 @@ import bodypad
 from bodypad.capture.memory import MemoryBackend
 from bodypad.harness.soak import rss_mb
 from bodypad.pipeline.grammars import CallbackGrammar
-from scenes import null_pipeline, tiny_frames
+from .scenes import null_pipeline, tiny_frames
 
 CAP = 16
 

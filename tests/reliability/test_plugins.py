@@ -19,7 +19,7 @@ import bodypad
 from bodypad.capture.memory import MemoryBackend
 from bodypad.errors import PluginError
 from bodypad.pipeline.grammars import CallbackGrammar
-from scenes import null_pipeline, tiny_frames
+from .scenes import null_pipeline, tiny_frames
 
 
 def run_all(pad, timeout_s: float = 60.0) -> list:

@@ -16,7 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from conftest import TINY, assert_input_error
+from .helpers import TINY, assert_input_error
 
 
 def write_video(path: Path, frames: int, *, fps: float = 25.0, size: tuple[int, int] = TINY) -> Path:
