@@ -33,8 +33,9 @@ def ideal_commands(plan, offset: float = 0.0) -> list[Cmd]:
 
 @pytest.mark.parametrize("seed", [0, 1, 2, 7])
 @pytest.mark.parametrize("offset", [-0.25, 0.0, 0.25])  # the pipeline a little faster or slower than planned
-def test_plan_plays_as_the_player_meant(seed: int, offset: float) -> None:
-    rules = Rules()
+@pytest.mark.parametrize("rounds", [6, 8])
+def test_plan_plays_as_the_player_meant(seed: int, offset: float, rounds: int) -> None:
+    rules = Rules(rounds=rounds)
     plan = plan_session(rules, seed, hold_s=HOLD, latency_s=LATENCY)
     game = PoseSays(rules, seed=seed)
     for c in ideal_commands(plan, offset):
@@ -54,11 +55,12 @@ def test_plan_plays_as_the_player_meant(seed: int, offset: float) -> None:
             assert "match" in kinds, (k, how, kinds)
         assert ("wrong" in kinds) == (how == "wrong"), (k, how, kinds)
     assert plan.behaviour.count("miss") == 1 and plan.behaviour.count("late") == 1
-    assert plan.behaviour.count("wrong") == 2 and plan.behaviour[0] == "prompt"
+    assert plan.behaviour.count("wrong") == (2 if rules.rounds >= 8 else 1) and plan.behaviour[0] == "prompt"
+    assert plan.behaviour.count("prompt") >= rules.rounds // 2
     late = next(o for o, how in zip(game.outcomes, plan.behaviour) if how == "late")
     prompt = [o.reaction_s for o, how in zip(game.outcomes, plan.behaviour) if how == "prompt"]
     assert late.reaction_s > max(prompt)
-    assert 25 < plan.seconds < 60
+    assert 20 < plan.seconds < 60
 
 
 def test_plan_is_deterministic_and_depends_on_the_seed() -> None:

@@ -27,9 +27,21 @@ from bodypad_demo.game import GameEvent, PoseSays, Rules
 from bodypad_demo.player import Plan, plan_session, to_phases
 from bodypad_demo.tap import ImageTap, ResultTap
 
-__all__ = ["DemoOptions", "DemoResult", "run_demo", "format_summary", "overlay_for"]
+__all__ = ["DemoOptions", "DemoResult", "run_demo", "format_summary", "overlay_for", "PAD_CONFIG"]
 
 log = logging.getLogger(__name__)
+
+PAD_CONFIG: dict[str, Any] = {"segment": {"adapt_rate": 0.0}}
+"""The pad configuration the game asks for (a :class:`bodypad.PadConfig` as a dict).
+
+"Pose Says" keeps its player standing in one spot, holding poses, for a
+minute: a background model that keeps adapting slowly learns a still body
+into the background (measured on the scripted session: at the default
+``segment.adapt_rate`` the silhouettes' IoU fell from 0.94 to 0.5 within one
+frame at 10.8 s, ~220 frames after the player came in, and tracking was
+lost). So the game learns the empty scene at the start and then stops
+adapting; sudden lighting changes are still relearnt (``relight_*``).
+"""
 
 
 @dataclass
@@ -111,7 +123,7 @@ def _open_uri(uri: str, registry: Any) -> Backend:
         raise bodypad.SourceError("a source is a URI like 'recorded://…' or 'camera://0'", field="--source",
                                   expected="scheme://…", got=uri)
     try:
-        return registry.backend(scheme)(uri, rig=None, config=bodypad.PadConfig())
+        return registry.backend(scheme)(uri, rig=None, config=bodypad.PadConfig.model_validate(PAD_CONFIG))
     except bodypad.BodypadError:
         raise
     except (OSError, ValueError) as exc:
@@ -159,7 +171,8 @@ def run_demo(opts: DemoOptions, *, on_event: Callable[[str], None] | None = None
             if on_event is not None:
                 on_event(f"live view at {session.server.url} (Ctrl-C to stop)")
         cameras = bodypad.CameraGroup.from_rig(tap.rig) if watching else None
-        with bodypad.open(tap, grammar=grammar_plugin.GRAMMAR_NAME, registry=registry, pipeline=pipeline) as pad:
+        with bodypad.open(tap, grammar=grammar_plugin.GRAMMAR_NAME, config=PAD_CONFIG, registry=registry,
+                          pipeline=pipeline) as pad:
             while True:
                 ev = pad.wait(timeout=0.02 if watching else 0.2)
                 session.pending += ([ev] if ev is not None else []) + pad.poll()

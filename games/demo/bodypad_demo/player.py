@@ -107,11 +107,13 @@ def plan_session(rules: Rules, seed: int, *, hold_s: float = 0.3, latency_s: flo
     yes_at = fires_at(add(KEY_POSE["yes"], 1.0, 0.7))
     add(NEUTRAL, 0.3, 0.5)
 
-    specials = ["wrong", "late", "miss", "wrong"]
+    # about half the rounds go to plan; the others hold one mistake each (a second one
+    # in a long game), a late reaction and a round missed altogether
+    specials = ["wrong", "late", "miss", "wrong"][: max(0, min(4, len(rounds) // 2))]
     behaviour = ["prompt"] * len(rounds)
     slots = list(range(1, len(rounds)))
     rng.shuffle(slots)
-    for k, kind in zip(slots, specials[: max(0, len(rounds) - 2)]):
+    for k, kind in zip(slots, specials):
         behaviour[k] = kind
 
     for rnd, how in zip(rounds, behaviour):
@@ -133,8 +135,8 @@ def plan_session(rules: Rules, seed: int, *, hold_s: float = 0.3, latency_s: flo
             add(pose, 1.0, 0.6)
         add(NEUTRAL, 0.2, 0.5)
     wait_until(yes_at + rules.length_s + 0.8)
-    add(KEY_POSE["exit"], 1.4, 0.9)
-    add(NEUTRAL, 1.0, 0.8)
+    add(KEY_POSE["exit"], 1.2, 0.9)
+    add(NEUTRAL, 0.4, 0.8)
     return Plan(tuple(steps), tuple(behaviour), yes_at)
 
 

@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--subject", default="man", choices=("woman", "man", "broad_man"),
                    help="the synthetic player (default man)")
     p.add_argument("--seed", type=int, default=0, help="seed of the game's rounds and the player's script (default 0)")
-    p.add_argument("--rounds", type=int, default=8, help="rounds in a game (default 8)")
+    p.add_argument("--rounds", type=int, default=6, help="rounds in a game (default 6)")
     p.add_argument("--source", default=None, metavar="URI",
                    help="play on this source instead of the synthetic world (a recording or live cameras)")
     p.add_argument("--video", type=Path, default=None, metavar="OUT.mp4", help="write the rendered view as a video")
