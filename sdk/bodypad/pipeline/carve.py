@@ -148,7 +148,7 @@ class Carver:
         if choice == "incremental":
             updates = self._incremental(ms, self._changes(ms))
             ids = self._hull_ids
-            views = (self._count[ids] + self._thr[ids]).astype(np.uint8)
+            views = (self._count.take(ids) + self._thr.take(ids)).astype(np.uint8)
             work = updates + len(ids)
         elif choice == "full":
             ids, views, voted = self._full(ms)
@@ -259,15 +259,18 @@ class Carver:
         if len(touched) == 0:
             return 0
         count = self._count
-        before = count[touched]
-        for pc in per_cam:
+        before = count.take(touched)
+        for pc in per_cam:  # a voxel lies on one pixel per camera: no index repeats within a camera
             if pc is not None:
-                count[pc[0]] += 1
-                count[pc[1]] -= 1
-        after = count[touched]
+                for idx, step in ((pc[0], 1), (pc[1], -1)):
+                    if len(idx):
+                        v = count.take(idx)
+                        v += np.int8(step)
+                        count.put(idx, v)
+        after = count.take(touched)
         enter = np.unique(touched[(before < 0) & (after >= 0)]).astype(np.int64)
         h = self._hull_ids
-        h = h[count[h] >= 0]
+        h = h[count.take(h) >= 0]
         if len(enter):
             h = np.insert(h, np.searchsorted(h, enter), enter)
         self._hull_ids = h
@@ -339,14 +342,14 @@ def _expand(indptr: np.ndarray, voxels: np.ndarray, p: np.ndarray) -> np.ndarray
     """Concatenated CSR lists of pixels ``p`` → (sum of lengths,) voxel ids (uint32)."""
     if len(p) == 0:
         return voxels[:0]
-    starts = indptr[p]
-    lens = indptr[p + 1] - starts
+    starts = indptr.take(p)
+    lens = indptr.take(p + 1) - starts
     ends = np.cumsum(lens)
     tot = int(ends[-1])
     if tot == 0:
         return voxels[:0]
     offs = np.repeat(starts - (ends - lens), lens) + np.arange(tot, dtype=np.int32)
-    return voxels[offs]
+    return voxels.take(offs)
 
 
 def _rect_hits(integral: np.ndarray, corners: np.ndarray) -> np.ndarray:
