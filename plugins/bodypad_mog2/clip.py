@@ -26,6 +26,7 @@ import numpy as np
 
 from bodypad.camera import Camera
 from bodypad.models.config.segment import SegmentConfig
+from bodypad.pipeline.segment_regions import fill_small_holes, image_scale
 
 __all__ = ["ClipModeExtractor", "mode_background", "clip_background"]
 
@@ -90,7 +91,7 @@ def clip_background(stack: np.ndarray, *, tolerance: float, support: float, thre
 
 
 def _disc(d: float) -> np.ndarray:
-    k = max(1, int(round(d)))
+    k = max(1, int(round(d))) | 1
     return cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (k, k))
 
 
@@ -142,8 +143,15 @@ class ClipModeExtractor:
                 self._next_estimate *= 2
         if self._bg8 is None:
             return np.zeros(image.shape[:2], np.uint8)
+        cfg = self.config.clip
         diff = cv2.absdiff(image, self._bg8).max(axis=2)
-        return np.where(diff > self.config.clip.threshold, np.uint8(255), np.uint8(0))
+        fg = np.where(diff > cfg.threshold, np.uint8(255), np.uint8(0))
+        # The player often matches an imperfect background in patches (dark shorts over a dark inpainted
+        # floor): close the cracks and fill what the silhouette encloses, before the segmenter's cleanup.
+        scale = image_scale(image.shape[1], image.shape[0])
+        k = _disc(cfg.close_px * scale)
+        fg = cv2.morphologyEx(fg, cv2.MORPH_CLOSE, k) if cfg.close_px > 1 else fg
+        return fill_small_holes(fg, cfg.fill_holes_px2 * scale * scale)
 
     def background(self) -> np.ndarray | None:
         return self._bg8

@@ -21,7 +21,7 @@ from typing import Any, Callable, Sequence
 import cv2
 import numpy as np
 
-__all__ = ["iou", "shadow_fraction", "lost_parts", "frame_scores", "summarise",
+__all__ = ["iou", "shadow_fraction", "lost_parts", "frame_scores", "iou_views", "summarise", "in_frame", "body_mask",
            "joint_hits", "body_area", "bench_segment", "MIN_VIEW_PX", "LOST_BELOW"]
 
 #: A view counts as "player in view" when the true mask has at least this many pixels.
@@ -87,6 +87,12 @@ def frame_scores(masks: Sequence[np.ndarray | None], truth: Any) -> dict[str, An
         labels = truth.part_labels[v] if truth.part_labels else None
         out["lost"].append([] if labels is None else lost_parts(mm, labels))
     return out
+
+
+def iou_views(masks: Sequence[np.ndarray | None], truth: Any) -> float:
+    """Mean IoU of one frame set over the views with the player in view (NaN when none)."""
+    ious = frame_scores(masks, truth)["iou"]
+    return float(np.mean(ious)) if ious else float("nan")
 
 
 def summarise(scores: Sequence[dict[str, Any]]) -> dict[str, Any]:

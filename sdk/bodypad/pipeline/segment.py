@@ -8,7 +8,10 @@ and drops distractors.
 
 Lifecycle of the background model: the first ``learn_frames`` frames (the
 empty scene) are learnt quickly; after that the model adapts slowly
-(``adapt_rate``) so a player standing still is not absorbed.
+(``adapt_rate``), and only every ``update_every`` frames from a copy of the
+frame in which the player's surroundings are replaced by the background
+(a selective update: detection runs with learning off), so a player
+standing still is never absorbed.
 :meth:`Segmenter.freeze` stops learning altogether; :meth:`Segmenter.relearn`
 starts over (a game's "step out of view" moment). A sudden global lighting
 change is compensated by a per-channel gain measured on the background, and
@@ -177,7 +180,7 @@ class Segmenter:
             n += 1
             for c, img in enumerate(fs):
                 if img is not None:
-                    per_cam[c].append(self._to_work(c, img))
+                    per_cam[c].append(self._blur(self._to_work(c, img)))
         for c, imgs in enumerate(per_cam):
             ext = self._views[c].extractor
             if imgs and ext is not None and hasattr(ext, "prime"):
@@ -225,6 +228,10 @@ class Segmenter:
             return cv2.resize(img, v.work, interpolation=cv2.INTER_AREA)
         return img
 
+    def _blur(self, img: np.ndarray) -> np.ndarray:
+        k = self.config.blur_px
+        return cv2.GaussianBlur(img, (k | 1, k | 1), 0) if k > 1 else img
+
     def _rate(self, v: _View) -> float:
         cfg = self.config
         if self._frozen:
@@ -243,19 +250,26 @@ class Segmenter:
         scale = image_scale(*v.work)  # type: ignore[misc]
         learning = v.learned < cfg.learn_frames or v.relight > 0
         feed = work
+        protect = cv2.dilate(v.last, _disc(cfg.protect_px * scale)) > 0 if v.last is not None else None
         if cfg.gain_compensation and v.relight == 0 and v.background is not None:
-            exclude = None
-            if v.last is not None:
-                exclude = cv2.dilate(v.last, _disc(15 * scale)) > 0
-            g = estimate_gain(work, v.background, exclude)
+            g = estimate_gain(work, v.background, protect)
             if g is not None:
                 v.gain = g
             if np.any(np.abs(v.gain - 1.0) > cfg.gain_tolerance):
                 feed = np.clip(work.astype(np.float32) / v.gain, 0, 255).astype(np.uint8)
-        if cfg.blur_px > 1:
-            k = cfg.blur_px | 1
-            feed = cv2.GaussianBlur(feed, (k, k), 0)
-        fg = v.extractor.apply(feed, learning_rate=self._rate(v))
+        feed = self._blur(feed)
+        rate = self._rate(v)
+        selective = not learning and rate > 0 and v.background is not None and cfg.update_every > 1
+        fg = v.extractor.apply(feed, learning_rate=0.0 if selective else rate)
+        if selective and self.frame % cfg.update_every == c % cfg.update_every:
+            # Selective update: learn from this frame with the player's surroundings replaced by the
+            # background, so a player standing still (and their colour) never becomes background.
+            teach = feed
+            if protect is not None and protect.any():
+                teach = feed.copy()
+                teach[protect] = v.background[protect]
+            v.extractor.apply(teach, learning_rate=min(1.0, rate * cfg.update_every))
+            v.background_age = 10 ** 9
         if fg.dtype != np.uint8:
             fg = fg.astype(np.uint8) * 255
         else:

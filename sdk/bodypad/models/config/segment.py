@@ -72,7 +72,7 @@ class RegionConfig(StrictModel):
 class ClipBackgroundConfig(StrictModel):
     """Background estimated from the clip itself, for recordings without a clean plate."""
 
-    frames: int = Field(default=34, ge=5, le=1000,
+    frames: int = Field(default=24, ge=5, le=1000,
                         description="Frames sampled (evenly over the clip or the first frames seen) to estimate the background.")
     scale: float = Field(default=0.65, gt=0.05, le=1.0,
                          description="Estimate the background at this fraction of the working size (speed).")
@@ -82,6 +82,11 @@ class ClipBackgroundConfig(StrictModel):
     support: float = Field(default=0.8, gt=0, le=1,
                            description="A pixel whose densest mode holds fewer than this fraction of the samples "
                                        "was visited by something moving.")
+    close_px: int = Field(default=13, ge=0, le=51,
+                          description="Closing of the clip-mode candidates (ellipse diameter, px at 640×480): the "
+                                      "player matches an imperfect background in patches.")
+    fill_holes_px2: float = Field(default=7000.0, ge=0,
+                                  description="Holes the clip-mode candidates enclose up to this size are filled, px² at 640×480.")
     threshold: float = Field(default=20.0, gt=0, le=255,
                              description="A pixel is foreground when its colour differs from the background by more "
                                          "than this (largest channel difference, grey levels).")
@@ -108,6 +113,13 @@ class SegmentConfig(StrictModel):
                               description="Learning rate while the scene is empty (initial phase), per frame.")
     adapt_rate: float = Field(default=0.0005, ge=0, le=1,
                               description="Learning rate once a player is seen: slow, so a still player is not absorbed.")
+    update_every: int = Field(default=8, ge=1, le=100,
+                              description="After the learning phase, update the model every this many frames "
+                                          "(at adapt_rate × this), from the frame with the player masked out; "
+                                          "1 = plain MOG2 updating on every whole frame.")
+    protect_px: float = Field(default=15.0, ge=0,
+                              description="Pixels within this distance of the last player mask are not learnt "
+                                          "(and not used to measure the gain), px.")
     learn_frames: int = Field(default=25, ge=0,
                               description="Frames learnt at learn_rate before switching to adapt_rate.")
     gain_compensation: bool = Field(default=True,
@@ -115,7 +127,7 @@ class SegmentConfig(StrictModel):
                                                 "the background (a global lighting change then costs nothing).")
     gain_tolerance: float = Field(default=0.03, ge=0, le=1,
                                   description="Gains within this of 1 are left alone.")
-    background_refresh: int = Field(default=10, ge=1,
+    background_refresh: int = Field(default=8, ge=1,
                                     description="Re-read the background estimate (for shadows and gain) every this many frames.")
     relight_fraction: float = Field(default=0.5, gt=0, le=1,
                                     description="A view whose foreground covers more than this fraction of the frame "
@@ -127,3 +139,13 @@ class SegmentConfig(StrictModel):
     clip: ClipBackgroundConfig = Field(default_factory=ClipBackgroundConfig)
     threads: int = Field(default=0, ge=0, le=64,
                          description="cv2 threads for this stage; 0 = leave OpenCV's setting alone.")
+
+    @classmethod
+    def for_recording(cls) -> "SegmentConfig":
+        """The settings for a recording with no clean background plate (``bodypad track``).
+
+        ``clip_mode`` (background from the clip: call ``Segmenter.prime`` with
+        frames sampled over the recording) and no rim erosion (its masks are
+        made at a reduced working size, where the rim is sub-pixel).
+        """
+        return cls(method="clip_mode", regions=RegionConfig(grow_px=0.0))

@@ -1,0 +1,64 @@
+"""Accuracy on the synthetic world (slow): IoU, shadows, lost limbs, recovery after the lighting step."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bodypad.harness import seg_metrics as sm
+from bodypad.models.config.segment import SegmentConfig
+from bodypad.pipeline.segment import Segmenter
+
+pytestmark = pytest.mark.slow
+
+
+def _run(world, *, every: int = 1):
+    seg = Segmenter(world.rig, SegmentConfig())
+    scores, events = [], []
+    for i in range(world.n_frames):
+        if i % every == 0 or i < 60:
+            images, truth = world.render(i)
+        else:
+            images, truth = world.frame(i), None
+        masks = seg.apply(images)
+        if truth is not None and truth.player_present:
+            scores.append(sm.frame_scores(masks, truth))
+            events.append((i, truth.events))
+        elif truth is not None:
+            events.append((i, truth.events))
+    return scores, events
+
+
+@pytest.mark.parametrize("subject", ["woman", "man", "broad_man"])
+def test_scripted_poses_iou_shadows_and_limbs(subject):
+    from bodypad.synthetic import World
+
+    world = World(subject, motion="poses", seconds=7.0)   # 2 s empty scene, then key poses
+    scores, _ = _run(world, every=3)
+    s = sm.summarise(scores)
+    assert s["segmentation_views"] > 100
+    assert s["segmentation_iou"] >= 0.94, s
+    assert s["segmentation_shadow_fraction"] <= 0.02, s
+    assert s["segmentation_lost_part_views"] == 0, s
+
+
+def test_iou_recovers_after_the_lighting_step():
+    from bodypad.synthetic import World
+
+    world = World("man", motion="poses", seconds=8.0, scenario=("empty_start", "lighting_step:5"))
+    seg = Segmenter(world.rig, SegmentConfig())
+    after = []
+    step = None
+    for i in range(world.n_frames):
+        images, truth = world.render(i) if i >= 115 else (world.frame(i), None)
+        masks = seg.apply(images)
+        if truth is None:
+            continue
+        if "lighting_step" in truth.events:
+            step = i
+        if step is not None and truth.player_present:
+            after.append((i - step, sm.iou_views(masks, truth)))
+    assert step is not None
+    assert any(d <= 50 and iou > 0.9 for d, iou in after)
+    late = [iou for d, iou in after if d >= 50]
+    assert late and min(late) > 0.9
