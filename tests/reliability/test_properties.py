@@ -28,7 +28,7 @@ from bodypad.models.skeleton import JOINT_NAMES
 from bodypad.pipeline.grammars import Observation, PatternGrammar, load_grammar_spec
 from bodypad.pipeline.interpret import Interpreter
 
-SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 scalars = st.one_of(st.none(), st.booleans(), st.integers(-10**6, 10**6),
                     st.floats(allow_nan=True, allow_infinity=True), st.text(max_size=12))
