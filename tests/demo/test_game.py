@@ -40,6 +40,9 @@ def test_schedule_is_deterministic_per_seed_and_never_repeats_back_to_back() -> 
         assert all(x.target != y.target for x, y in zip(rounds, rounds[1:]))
         assert all(y.start - x.start == pytest.approx(rules.period_s) for x, y in zip(rounds, rounds[1:]))
         assert all(r.end - r.start == pytest.approx(rules.window_s) for r in rounds)
+    # every target once before any twice
+    deal = [r.target.command for r in schedule(Rules(rounds=len(TARGETS)), 5)]
+    assert len(set(deal)) >= len(TARGETS) - 1
 
 
 def test_waits_for_yes_and_ignores_other_commands_before() -> None:

@@ -71,17 +71,24 @@ class Round:
 
 
 def schedule(rules: Rules, seed: int) -> list[Round]:
-    """The rounds of a game for ``seed``: targets drawn without immediate repeats.
+    """The rounds of a game for ``seed``: targets dealt from a shuffled deck, no immediate repeats.
 
-    Times are relative to the start command. The first round never calls
-    "yes" again (the player has just made it).
+    Every target comes up once before any comes up again. Times are relative
+    to the start command. The first round never calls "yes" again (the
+    player has just made it).
     """
     rng = random.Random(seed)
     rounds: list[Round] = []
+    deck: list[Target] = []
     previous = START
     for k in range(rules.rounds):
-        choices = [t for t in TARGETS if t.command != previous]
-        target = rng.choice(choices)
+        if not deck:
+            deck = list(TARGETS)
+            rng.shuffle(deck)
+        pick = next(i for i, t in enumerate(deck) if t.command != previous or len(deck) == 1)
+        target = deck.pop(pick)
+        if target.command == previous:  # only possible with a one-target deck: draw afresh
+            target = rng.choice([t for t in TARGETS if t.command != previous])
         start = rules.countdown_s + k * rules.period_s
         rounds.append(Round(k + 1, target, start, start + rules.window_s))
         previous = target.command
