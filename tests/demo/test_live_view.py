@@ -130,8 +130,10 @@ def test_live_view_in_headless_chromium(tmp_path) -> None:
             assert state["n"] >= 4 and state["cmd"] >= 1, state  # events appeared in the log
             assert "yes" in state["text"] and "+100 frame" in state["text"]
             sent = server.frames_sent
-            time.sleep(1.0)
-            assert server.frames_sent > sent  # the stream keeps flowing to the browser
+            deadline = time.monotonic() + 15
+            while server.frames_sent <= sent + 2 and time.monotonic() < deadline:
+                time.sleep(0.1)
+            assert server.frames_sent > sent + 2  # the stream keeps flowing to the browser
             shot = page.screenshot(tmp_path / "live_view.png")
         finally:
             page.close()
