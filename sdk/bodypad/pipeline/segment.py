@@ -139,6 +139,8 @@ class Segmenter:
 
             registry = make_plugin_manager()
         self._factory = registry.foreground_factory(self.config.method)
+        if self.config.threads > 0:
+            cv2.setNumThreads(self.config.threads)  # process-wide: OpenCV has one thread pool
         self.cameras = [Camera.from_spec(c) for c in rig.cameras]
         self._views = [_View() for _ in self.cameras]
         self._frozen = False
