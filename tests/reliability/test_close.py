@@ -21,6 +21,7 @@ import pytest
 import bodypad
 from bodypad.capture.live import LiveBackend
 from bodypad.capture.record import session_sources
+from bodypad.pipeline.grammars import CallbackGrammar
 from bodypad_recorded.recording import open_recording
 from bodypad.synthetic.rig import make_rig
 from .scenes import bodypad_threads, null_pipeline, wait_no_bodypad_threads
@@ -44,10 +45,11 @@ def test_close_during_a_live_stream_joins_every_thread():
 
 
 def test_ctrl_c_in_the_game_loop_closes_the_pad():
+    tick = CallbackGrammar(lambda obs, h: "tick", name="every-frame")  # an event per frame to iterate over
     with pytest.raises(KeyboardInterrupt):
-        with bodypad.open(SOURCE, pipeline=null_pipeline()) as pad:
-            for _ in pad:
-                if pad.state.frames_processed >= 3:
+        with bodypad.open(SOURCE, grammar=[tick], pipeline=null_pipeline()) as pad:
+            for ev in pad:
+                if ev.type == "command" and ev.frame >= 3:
                     raise KeyboardInterrupt
     assert pad.closed
     assert wait_no_bodypad_threads() == []
