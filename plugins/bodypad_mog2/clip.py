@@ -102,6 +102,8 @@ class ClipModeExtractor:
     recording is short and its background is what the clip shows.
     """
 
+    learns = False  # ignores learning rates: the segmenter does no selective update for it
+
     def __init__(self, camera: Camera | None, config: SegmentConfig) -> None:
         self.camera = camera
         self.config = config

@@ -74,6 +74,9 @@ class ForegroundExtractor(Protocol):
         """Forget the background model (relearn from the next frame)."""
         ...
 
+    # Optional: ``learns = False`` for extractors that ignore ``learning_rate`` (no selective
+    # update is attempted), and ``prime(images)`` for a background estimated from a clip.
+
 
 def work_size(width: int, height: int, config: SegmentConfig) -> tuple[int, int]:
     """(w, h) the segmenter works at for an image of ``width`` × ``height`` pixels."""
@@ -261,7 +264,8 @@ class Segmenter:
                 feed = np.clip(work.astype(np.float32) / v.gain, 0, 255).astype(np.uint8)
         feed = self._blur(feed)
         rate = self._rate(v)
-        selective = not learning and rate > 0 and v.background is not None and cfg.update_every > 1
+        selective = (not learning and rate > 0 and v.background is not None and cfg.update_every > 1
+                     and getattr(v.extractor, "learns", True))
         fg = v.extractor.apply(feed, learning_rate=0.0 if selective else rate)
         if selective and self.frame % cfg.update_every == c % cfg.update_every:
             # Selective update: learn from this frame with the player's surroundings replaced by the
@@ -274,8 +278,6 @@ class Segmenter:
             v.background_age = 10 ** 9
         if fg.dtype != np.uint8:
             fg = fg.astype(np.uint8) * 255
-        else:
-            fg = np.where(fg > 127, np.uint8(255), np.uint8(0)) if fg.max(initial=0) not in (0, 255) else fg
         v.learned += 1
         if v.relight > 0:
             v.relight -= 1

@@ -121,6 +121,21 @@ def fill_small_holes(mask: np.ndarray, max_area: float) -> np.ndarray:
     """Fill enclosed background holes smaller than ``max_area`` px². (H, W) uint8 0/255 → same."""
     if max_area <= 0:
         return mask
+    # Enclosed holes lie inside the foreground's bounding box: work on that crop only (speed).
+    pts = cv2.findNonZero(mask)
+    if pts is None:
+        return mask
+    x, y, bw, bh = cv2.boundingRect(pts)
+    if bw < mask.shape[1] or bh < mask.shape[0]:
+        x0, y0 = max(0, x - 1), max(0, y - 1)
+        x1, y1 = min(mask.shape[1], x + bw + 1), min(mask.shape[0], y + bh + 1)
+        out = mask.copy()
+        out[y0:y1, x0:x1] = _fill_holes_full(mask[y0:y1, x0:x1], max_area)
+        return out
+    return _fill_holes_full(mask, max_area)
+
+
+def _fill_holes_full(mask: np.ndarray, max_area: float) -> np.ndarray:
     inv = cv2.bitwise_not(mask)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(inv, connectivity=4)
     if n <= 1:
