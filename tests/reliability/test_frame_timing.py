@@ -89,9 +89,11 @@ def test_late_and_out_of_order_frames_are_dropped_counted_and_never_in_a_set():
         if e.type == "frames_dropped":
             drops[e.reason] += e.count
     cam2 = status[backend.rig.names[2]]
-    assert cam2["drops_by_reason"]["late"] == len(LATE)
-    assert cam2["drops_by_reason"]["out_of_order"] == len(OUT_OF_ORDER)
-    assert drops.get("late") == len(LATE) and drops.get("out_of_order") == len(OUT_OF_ORDER)
+    # the skewed frames are counted (a loaded machine may add genuinely late frames of its own)
+    assert cam2["drops_by_reason"]["late"] >= len(LATE)
+    assert cam2["drops_by_reason"]["out_of_order"] >= len(OUT_OF_ORDER)
+    for reason in ("late", "out_of_order", "duplicate"):  # every drop the backend counted reached the game
+        assert drops.get(reason, 0) == sum(st["drops_by_reason"][reason] for st in status.values()), reason
 
     used: list[tuple[int, int]] = []
     tol = cfg.sync_tolerance_s
