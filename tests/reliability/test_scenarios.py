@@ -8,7 +8,7 @@
 Each world is rendered and tracked once (scenes.py, cached); each test
 asserts on its own segment. These runs take minutes of wall time on a shared
 machine, so they are ``slow``; the same device logic is covered in the default
-suite by test_device_events.py with a scripted fit.
+suite by test_camera_loss.py and test_leave_return.py (scripted / oracle fits).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from bodypad.models.pose import BOW, Y_POSE
+
 from .scenes import bystander_lighting_run, leave_return_run
 
 pytestmark = pytest.mark.slow
