@@ -70,12 +70,12 @@ def reacquisition(truths: Sequence[Any], joints: Sequence[np.ndarray | None], tr
     until the track is back: tracked with every point within ``within_m`` of the truth.
 
     An outage is a run of frames that are not counted (player out of the
-    volume or absent) or in which every camera is dark, after the first
-    counted frame. ``inf`` when the track never came back before the next
+    volume or absent) or in which a camera is dark (its silhouette empty,
+    so the hull is gone), after the first counted frame. ``inf`` when the track never came back before the next
     outage or the end.
     """
     n = len(truths)
-    dark = [bool(getattr(t, "camera_dark", ()) and all(t.camera_dark)) for t in truths]
+    dark = [bool(any(getattr(t, "camera_dark", ()) or ())) for t in truths]
     ok_in = [bool(c) and not d for c, d in zip(counted, dark)]
     out = []
     seen = False

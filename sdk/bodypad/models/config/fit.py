@@ -58,7 +58,7 @@ class FitConfig(StrictModel):
     limb_retry_support: float = Field(default=0.6, ge=0, le=5, description="A tracked limb whose segments hold fewer voxels than this fraction of their cylinders' volume is searched again the paper's way on its side of the body.")
     end_from_extremity: bool = Field(default=False, description="Place hands and feet from the limb's extremity (fingertips, sole) less the hand length / ankle height, then the middle joint by two-bone IK (beyond the paper).")
     max_joint_speed_m_s: float = Field(default=6.0, gt=0, description="A joint moving faster than this is an impossible jump: the previous displacement is applied instead, m/s.")
-    max_elbow_flexion_deg: float = Field(default=165.0, gt=0, le=180, description="Joint limit of elbow and knee flexion, degrees.")
+    max_elbow_flexion_deg: float = Field(default=150.0, gt=0, le=180, description="Joint limit of elbow and knee flexion, degrees: a limb folded further is searched again.")
     # --- track state ---
     recheck_every: int = Field(default=5, ge=1, description="Every this many frames the upright-stance initialiser is run beside the track…")
     recheck_distance_m: float = Field(default=0.12, gt=0, description="… and when its head is further than this from the tracked head, the track is re-initialised, metres.")

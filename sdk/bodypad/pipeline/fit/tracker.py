@@ -294,9 +294,11 @@ class Tracker:
             fit = lb.fit_limb(pts[sel], root, out_dir, prev_dirs=prev_dirs, mode=cfg.limb_mode, **kw)
             expected = (np.pi * (R1 * R1 * L1 + R2 * R2 * L2)) / self.grid.voxel_m ** 3 / self._stride
             support = int(fit.upper_mask.sum() + fit.lower_mask.sum())
-            if prev_dirs is not None and support < cfg.limb_retry_support * expected:
-                # validation (beyond the paper): a limb that lost its voxels is searched again the paper's
-                # way (any direction) among the free voxels on its own side of the body
+            limit = np.cos(np.radians(cfg.max_elbow_flexion_deg))
+            folded = float(unit(fit.mid - root) @ unit(fit.end - fit.mid)) < limit
+            if prev_dirs is not None and (folded or support < cfg.limb_retry_support * expected):
+                # validation (beyond the paper): a limb that lost its voxels or folded past the joint limit
+                # is searched again the paper's way (any direction) among the free voxels on its side
                 d = pts[idx_free] - joints[J["neck"]]
                 side = lat if name.startswith("left") else -lat
                 s_ax = d @ axis_down
@@ -304,7 +306,9 @@ class Tracker:
                 alt = idx_free[((d @ side) > 0) & band]
                 alt = alt[np.einsum("ij,ij->i", pts[alt] - root, pts[alt] - root) <= reach[name] ** 2]
                 fit2 = lb.fit_limb(pts[alt], root, out_dir, prev_dirs=None, mode="paper", **kw)
-                if int(fit2.upper_mask.sum() + fit2.lower_mask.sum()) > support:
+                folded2 = float(unit(fit2.mid - root) @ unit(fit2.end - fit2.mid)) < limit
+                support2 = int(fit2.upper_mask.sum() + fit2.lower_mask.sum())
+                if (folded and not folded2) or (folded == folded2 and support2 > support):
                     fit, sel = fit2, alt
             joints[J[mname]] = fit.mid
             joints[J[e]] = fit.end
