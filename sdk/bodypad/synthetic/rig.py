@@ -24,6 +24,8 @@ __all__ = ["make_rig", "camera_azimuths", "RIG_RADIUS_M", "CAMERA_HEIGHT_M", "AI
 RIG_RADIUS_M = 2.4
 CAMERA_HEIGHT_M = 1.9
 AIM_POINT = np.array([0.0, 0.0, 1.12])
+PLAY_VOLUME = (np.array([-1.1, -1.1, 0.0]), np.array([1.1, 1.1, 2.3]))
+"""The default carve volume around the play area (lo, hi), metres, world; in the rig's metadata too."""
 
 
 def camera_azimuths(n: int) -> np.ndarray:
@@ -52,4 +54,8 @@ def make_rig(cameras: int = 4, size: tuple[int, int] = (640, 480)) -> Rig:
         k1 = -0.08 + 0.01 * math.sin(2.0 * k)
         dist = np.array([k1, 0.012, 0.0005 * math.cos(k), -0.0004 * math.sin(k), 0.0])
         cams.append(Camera.from_parts(name=f"cam_{k + 1:02d}", size=(w, h), K=K, dist=dist, R=R, t=t))
-    return CameraGroup(cams).to_rig(metadata={"source": "bodypad synthetic world", "up": "z", "units": "m"})
+    return CameraGroup(cams).to_rig(metadata={
+        "source": "bodypad synthetic world", "up": "z", "units": "m",
+        # The carve volume a pad on this rig uses by default (carve.default_grid reads it).
+        "play_volume": [PLAY_VOLUME[0].tolist(), PLAY_VOLUME[1].tolist()],
+    })

@@ -25,7 +25,7 @@ from bodypad.models.skeleton import JOINT_INDEX
 from bodypad.synthetic.actor import Actor
 from bodypad.synthetic.motion import Phase
 from bodypad.synthetic.render import Renderer
-from bodypad.synthetic.rig import camera_azimuths, make_rig
+from bodypad.synthetic.rig import PLAY_VOLUME, camera_azimuths, make_rig
 from bodypad.synthetic.scenarios import Scenario, parse_scenario
 from bodypad.synthetic.scripts import make_script
 from bodypad.synthetic.subjects import Subject, get_subject
@@ -33,7 +33,6 @@ from bodypad.synthetic.timeline import Timeline
 
 __all__ = ["World", "Truth", "PLAY_VOLUME"]
 
-PLAY_VOLUME = (np.array([-1.1, -1.1, 0.0]), np.array([1.1, 1.1, 2.3]))
 """Default carve volume (lo, hi), metres, world: 2.2 × 2.2 m of floor (a tall player's T-pose span),
 2.3 m high (a tall player's raised hands)."""
 
