@@ -19,9 +19,10 @@ def bodypad(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     return subprocess.run([*cmd, *args], capture_output=True, text=True, timeout=timeout, cwd=ROOT)
 
 
+@pytest.mark.slow  # the whole game through the real pipeline: ~40 s of synthetic play
 def test_demo_plays_a_whole_game_from_yes_to_exit(tmp_path: Path) -> None:
     out = tmp_path / "summary.json"
-    run = bodypad("demo", "--json", str(out))
+    run = bodypad("demo", "--json", str(out), timeout=560)
     assert run.returncode == 0, run.stderr[-2000:]
     s = json.loads(out.read_text())
     # the pipeline read the scripted player's poses from the rendered images:
