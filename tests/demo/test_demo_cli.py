@@ -46,3 +46,10 @@ def test_bad_input_is_exit_2_with_a_message(args: list[str], needle: str) -> Non
     run = bodypad("demo", *args, timeout=120)
     assert run.returncode == 2, (run.returncode, run.stderr)
     assert needle in run.stderr and "Traceback" not in run.stderr
+
+
+def test_a_bad_config_file_is_exit_2_naming_the_key(tmp_path: Path) -> None:
+    bad = tmp_path / "pad.toml"
+    bad.write_text("[segment]\nadapt_rat = 0.0\n", encoding="utf-8")
+    run = bodypad("demo", "--config", str(bad), timeout=120)
+    assert run.returncode == 2 and "adapt_rat" in run.stderr and str(bad) in run.stderr

@@ -54,7 +54,8 @@ class DemoOptions:
     a finite source to its frame rate (default: when serving);
     ``linger_s`` keeps the live view up that long after the game ends;
     ``stills`` maps frame indices to PNG paths to save the rendered view of
-    those frames to; ``max_seconds`` stops at that pad time.
+    those frames to; ``max_seconds`` stops at that pad time; ``config`` is
+    the pad configuration (default :data:`PAD_CONFIG`).
     """
 
     subject: str = "man"
@@ -71,6 +72,7 @@ class DemoOptions:
     rules: Rules = field(default_factory=Rules)
     max_seconds: float | None = None
     stills: dict[int, Path] = field(default_factory=dict)
+    config: "bodypad.PadConfig | None" = None
 
 
 @dataclass
@@ -117,13 +119,13 @@ def _synthetic_backend(opts: DemoOptions, plan: Plan) -> Backend:
     return SyntheticBackend(world)
 
 
-def _open_uri(uri: str, registry: Any) -> Backend:
+def _open_uri(uri: str, registry: Any, config: "bodypad.PadConfig") -> Backend:
     scheme = uri.split("://", 1)[0].lower() if "://" in uri else ""
     if not scheme:
         raise bodypad.SourceError("a source is a URI like 'recorded://…' or 'camera://0'", field="--source",
                                   expected="scheme://…", got=uri)
     try:
-        return registry.backend(scheme)(uri, rig=None, config=bodypad.PadConfig.model_validate(PAD_CONFIG))
+        return registry.backend(scheme)(uri, rig=None, config=config)
     except bodypad.BodypadError:
         raise
     except (OSError, ValueError) as exc:
@@ -140,6 +142,7 @@ def run_demo(opts: DemoOptions, *, on_event: Callable[[str], None] | None = None
     as ``bodypad.open(pipeline=...)`` takes. Raises
     :class:`bodypad.BodypadInputError` for a bad source or output path.
     """
+    config = opts.config if opts.config is not None else bodypad.PadConfig.model_validate(PAD_CONFIG)
     every_frame = opts.video is not None or bool(opts.stills)
     watching = every_frame or opts.serve
     realtime = opts.serve if opts.realtime is None else opts.realtime
@@ -152,7 +155,7 @@ def run_demo(opts: DemoOptions, *, on_event: Callable[[str], None] | None = None
         plan = plan_session(opts.rules, opts.seed)
         inner = _synthetic_backend(opts, plan)
     else:
-        inner = _open_uri(opts.source, registry)
+        inner = _open_uri(opts.source, registry, config)
     tap = ImageTap(inner, keep=8, realtime=realtime, max_ahead=32 if every_frame else None)
 
     session = _Session(PoseSays(opts.rules, seed=opts.seed), on_event)
@@ -171,7 +174,7 @@ def run_demo(opts: DemoOptions, *, on_event: Callable[[str], None] | None = None
             if on_event is not None:
                 on_event(f"live view at {session.server.url} (Ctrl-C to stop)")
         cameras = bodypad.CameraGroup.from_rig(tap.rig) if watching else None
-        with bodypad.open(tap, grammar=grammar_plugin.GRAMMAR_NAME, config=PAD_CONFIG, registry=registry,
+        with bodypad.open(tap, grammar=grammar_plugin.GRAMMAR_NAME, config=config, registry=registry,
                           pipeline=pipeline) as pad:
             while True:
                 ev = pad.wait(timeout=0.02 if watching else 0.2)

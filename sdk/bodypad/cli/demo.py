@@ -24,6 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--rounds", type=int, default=6, help="rounds in a game (default 6)")
     p.add_argument("--source", default=None, metavar="URI",
                    help="play on this source instead of the synthetic world (a recording or live cameras)")
+    p.add_argument("--config", type=Path, default=None, metavar="PAD.toml",
+                   help="a pad configuration file (TOML/JSON) instead of the game's own")
     p.add_argument("--video", type=Path, default=None, metavar="OUT.mp4", help="write the rendered view as a video")
     p.add_argument("--serve", action="store_true", help="serve the live view in a browser while playing")
     p.add_argument("--host", default="127.0.0.1", help="interface for --serve (default 127.0.0.1: this machine only)")
@@ -46,7 +48,12 @@ def run(args: argparse.Namespace) -> int:
     if args.video is not None and args.video.suffix.lower() != ".mp4":
         raise BodypadInputError("the video is written as MP4", file=args.video, expected="a .mp4 path",
                                 got=args.video.suffix or "no suffix")
-    opts = DemoOptions(subject=args.subject, seed=args.seed, source=args.source, video=args.video,
+    config = None
+    if args.config is not None:
+        from bodypad.models.config import load_config
+
+        config = load_config(args.config)
+    opts = DemoOptions(config=config, subject=args.subject, seed=args.seed, source=args.source, video=args.video,
                        serve=args.serve, host=args.host, port=args.port, realtime=args.realtime,
                        linger_s=(10.0 if args.linger is None else args.linger) if args.serve else 0.0,
                        rules=Rules(rounds=args.rounds))
