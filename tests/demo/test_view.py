@@ -82,3 +82,24 @@ def test_video_sink_writes_a_readable_mp4(tmp_path) -> None:
 def test_video_sink_names_a_bad_path(tmp_path) -> None:
     with pytest.raises(BodypadInputError, match="folder"):
         VideoSink(tmp_path / "missing" / "x.mp4")
+
+
+def test_a_portrait_camera_is_letterboxed_not_squashed() -> None:
+    from bodypad.view.mosaic import camera_panel
+
+    img = np.full((400, 200, 3), 200, np.uint8)  # portrait, 1:2
+    tile = camera_panel(img, None, None, size=(300, 200))
+    assert tile.shape == (200, 300, 3)
+    bright = tile.mean(axis=(0, 2)) > 150
+    assert bright[100:200].all() and not bright[:90].any() and not bright[210:].any()  # 100 px wide, centred
+
+
+def test_the_3d_view_frames_the_rig_not_the_origin() -> None:
+    from bodypad.camera import CameraGroup
+    from bodypad.view.render import volume_around
+
+    group = scene.cameras()
+    shifted = CameraGroup([type(c)(c.name, c.size, c.K, c.dist, c.R, c.t - c.R @ np.array([-1.5, 2.0, 0.0]))
+                           for c in group])  # the same ring of cameras moved by (-1.5, 2, 0) m
+    lo, hi = volume_around(shifted)
+    assert np.allclose((lo + hi)[:2] / 2, [-1.5, 2.0], atol=1e-6) and lo[2] == 0.0

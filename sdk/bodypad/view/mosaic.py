@@ -31,17 +31,21 @@ def camera_panel(image: np.ndarray | None, mask: np.ndarray | None, uv: np.ndarr
                     cv2.LINE_AA)
     else:
         h, w = image.shape[:2]
-        sx, sy = tw / w, th / h
-        tile = cv2.resize(image, (tw, th), interpolation=cv2.INTER_AREA)
+        s = min(tw / w, th / h)  # keep the image's aspect: letterbox a portrait camera
+        fw, fh = max(1, round(w * s)), max(1, round(h * s))
+        ox, oy = (tw - fw) // 2, (th - fh) // 2
+        fitted = cv2.resize(image, (fw, fh), interpolation=cv2.INTER_AREA)
         if mask is not None and mask.shape == (h, w):
-            m = cv2.resize(mask.view(np.uint8), (tw, th), interpolation=cv2.INTER_NEAREST)
+            m = cv2.resize(mask.view(np.uint8), (fw, fh), interpolation=cv2.INTER_NEAREST)
             if m.any():
-                tinted = cv2.addWeighted(tile, 0.45, np.broadcast_to(_TINT, tile.shape).astype(np.uint8), 0.55, 0.0)
-                np.copyto(tile, tinted, where=m[..., None].astype(bool))
+                tinted = cv2.addWeighted(fitted, 0.45, np.broadcast_to(_TINT, fitted.shape).astype(np.uint8), 0.55, 0.0)
+                np.copyto(fitted, tinted, where=m[..., None].astype(bool))
                 edge = cv2.morphologyEx(m, cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)) > 0
-                tile[edge] = (90, 255, 90)
+                fitted[edge] = (90, 255, 90)
+        tile = np.full((th, tw, 3), 24, np.uint8)
+        tile[oy:oy + fh, ox:ox + fw] = fitted
         if uv is not None:
-            draw_skeleton_2d(tile, np.asarray(uv, float) * [sx, sy], thickness=2 if tw >= 300 else 1)
+            draw_skeleton_2d(tile, np.asarray(uv, float) * s + [ox, oy], thickness=2 if tw >= 300 else 1)
     if name:
         cv2.putText(tile, name, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3, cv2.LINE_AA)
         cv2.putText(tile, name, (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 255, 255), 1, cv2.LINE_AA)

@@ -12,10 +12,20 @@ from bodypad.view.hud import Overlay, hud_panel
 from bodypad.view.mosaic import mosaic
 from bodypad.view.scene import scene_panel
 
-__all__ = ["render_view", "status_line", "DEFAULT_VOLUME"]
+__all__ = ["render_view", "status_line", "volume_around", "DEFAULT_VOLUME"]
 
 DEFAULT_VOLUME = (np.array([-1.0, -1.0, 0.0]), np.array([1.0, 1.0, 2.2]))
 """The play volume drawn when none is given: 2 × 2 × 2.2 m around the origin, metres."""
+
+
+def volume_around(cameras: CameraGroup, *, half_m: float = 1.1, height_m: float = 2.2) -> tuple[np.ndarray, np.ndarray]:
+    """A play volume for the 3D view: ``half_m`` around the cameras' horizontal centroid, 0–``height_m`` up.
+
+    Cameras ring the play area, so the centroid of their centres (x, y) is a
+    fair guess of where the player stands, for any rig. Returns (lo, hi), metres, world.
+    """
+    c = np.mean([cam.centre for cam in cameras], axis=0)
+    return np.array([c[0] - half_m, c[1] - half_m, 0.0]), np.array([c[0] + half_m, c[1] + half_m, height_m])
 
 
 def _pose_text(pose: Any) -> str:
@@ -56,7 +66,8 @@ def render_view(images: Sequence[np.ndarray | None], result: FrameResult | None,
     width:
         Output width in pixels (rounded down to a multiple of 16); the height is 9/16 of it.
     volume:
-        (lo (3,), hi (3,)) metres, world: the box the 3D view frames (default :data:`DEFAULT_VOLUME`).
+        (lo (3,), hi (3,)) metres, world: the box the 3D view frames (default
+        :func:`volume_around` the cameras).
 
     Returns
     -------
@@ -70,7 +81,7 @@ def render_view(images: Sequence[np.ndarray | None], result: FrameResult | None,
     if result is not None and result.fit is not None and result.fit.tracked:
         joints = np.asarray(result.fit.joints, float)
     masks = result.masks if result is not None else None
-    lo, hi = (np.asarray(v, float) for v in (volume or DEFAULT_VOLUME))
+    lo, hi = (np.asarray(v, float) for v in (volume if volume is not None else volume_around(cameras)))
     out = np.zeros((H, W, 3), np.uint8)
     out[:top_h, :half] = mosaic(list(images), masks, joints, cameras, size=(half, top_h))
     hull = result.hull if result is not None else None
