@@ -67,18 +67,23 @@ def rss_mb() -> float:
 
 
 def render_frames(n: int, *, cameras: int = 4, size: tuple[int, int] = (640, 480), seed: int = 0):
-    """A moving-player sequence, pre-rendered: (world, list of per-camera image lists), ``n`` frame sets.
+    """A moving-player sequence, pre-rendered: ``(world, frames, skip)``.
 
-    The scripted ``locomotion`` motion (walking, turning, arm movement) after
-    the empty start, so every frame differs.
+    The scripted ``locomotion`` motion: an empty scene (the background model
+    learns from it) and a T-pose (the tracker initialises on it) — the first
+    ``skip`` frame sets, delivered but not counted — then ``n`` counted sets of
+    transitions, walking, turning, idle sway and arm movement, so no counted
+    frame repeats. ``frames`` is a list of per-camera image lists.
     """
     from bodypad.synthetic import World
 
     fps = 25.0
-    empty = 2.0  # the world's default empty start, which the background model learns from
-    world = World("man", motion="locomotion", cameras=cameras, size=size, seed=seed, seconds=empty + n / fps + 1.0)
+    probe = World("man", motion="locomotion", cameras=cameras, size=size, seed=seed, seconds=60.0)
+    phases = probe.truth_phases()
+    skip = next(i for i, p in enumerate(phases) if p not in ("empty", "tpose"))
+    world = World("man", motion="locomotion", cameras=cameras, size=size, seed=seed, seconds=(skip + n) / fps)
     frames = [world.frame(i) for i in range(world.n_frames)]
-    return world, frames
+    return world, frames, skip
 
 
 class _FrameClock:
@@ -164,29 +169,44 @@ def stages(world: Any, frames: list, *, voxel_m: float, skip: int) -> dict[str, 
     return {k: float(np.median([t[k] for t in times])) for k in times[0]}
 
 
+def _moving(mask_sets) -> list:
+    """Mask sets with any set identical to the one before left out (a repeat flatters the incremental path)."""
+    out: list = []
+    for ms in mask_sets:
+        if out and all(a is not None and b is not None and np.array_equal(a, b) for a, b in zip(ms, out[-1])):
+            continue
+        out.append(ms)
+    return out
+
+
 def run_bench(*, frames: int = 200, quick: bool = False) -> dict[str, Any]:
     """Run every measurement that the existing stages allow; see the module docstring for keys."""
-    from bodypad.synthetic import render_rate
+    from bodypad.synthetic import World, render_rate
 
     out: dict[str, Any] = {"machine": machine()}
-    n = 40 if quick else frames
-    out["render_fps"] = float(render_rate(10 if quick else 50))
+    n = min(frames, 40) if quick else frames
+    out["render_fps"] = float(render_rate(5 if quick else 50))
+    out["render_fps_cpu"] = float(render_rate(5 if quick else 50, cpu=True))
     out["memory"] = {"rss_mb_start": rss_mb()}
 
-    world, imgs = render_frames(n)
-    skip = int(round(2.0 * world.fps))  # the empty start
+    world, imgs, skip = render_frames(n)
     out["frames"] = len(imgs) - skip
     out["stages_ms_20mm"] = stages(world, imgs, voxel_m=0.02, skip=skip)
 
-    try:
-        from bodypad.harness.carve_metrics import bench_carve
+    from bodypad.harness.carve_metrics import bench_carve, bench_lut_memory
 
-        masks = [world.truth(i).player_masks for i in range(skip, len(imgs))]
-        out["carve_20mm"] = bench_carve(0.02, masks, world.cameras, naive_frames=3 if quick else 10)
-        if not quick:
-            out["carve_10mm"] = bench_carve(0.01, masks, world.cameras, naive_frames=0)
-    except ImportError as exc:
-        log.info("bench: carve metrics not available: %s", exc)
+    masks = _moving(world.truth(i).player_masks for i in range(skip, len(imgs)))
+    out["carve_20mm"] = bench_carve(0.02, masks, world.cameras, bounds=world.play_volume,
+                                    naive_frames=1 if quick else 10)
+    out["carve_20mm"]["frames"] = len(masks)
+    if not quick:
+        out["carve_10mm"] = bench_carve(0.01, masks, world.cameras, bounds=world.play_volume, naive_frames=0)
+        out["lut_memory_10mm"] = {
+            str(c): bench_lut_memory(World("man", cameras=c, seconds=1.0).cameras, voxel_m=0.01,
+                                     bounds=world.play_volume, build=(c == 4))
+            for c in (4, 8)
+        }
+    del masks
 
     gc.collect()
     out["e2e_20mm"] = e2e(world, imgs, voxel_m=0.02, skip=skip, latency_frames=20 if quick else 100)
@@ -196,8 +216,8 @@ def run_bench(*, frames: int = 200, quick: bool = False) -> dict[str, Any]:
         out["memory"]["rss_mb_10mm"] = rss_mb()
         cams: dict[str, float] = {}
         for c in (2, 4, 8):
-            w, im = (world, imgs) if c == 4 else render_frames(min(n, 100), cameras=c)
-            cams[str(c)] = e2e(w, im, voxel_m=0.02, skip=skip, latency_frames=0)["fps"]
+            w, im, sk = (world, imgs, skip) if c == 4 else render_frames(min(n, 100), cameras=c)
+            cams[str(c)] = e2e(w, im, voxel_m=0.02, skip=sk, latency_frames=0)["fps"]
             del im
             gc.collect()
         out["cameras_fps_20mm"] = cams
