@@ -25,7 +25,7 @@ class ShadowConfig(StrictModel):
     """
 
     enabled: bool = Field(default=True, description="Remove shadow pixels from the foreground.")
-    min_ratio: float = Field(default=0.5, ge=0.0, le=1.0,
+    min_ratio: float = Field(default=0.4, ge=0.0, le=1.0,
                              description="Darkest shadow: brightness ratio I/B at least this (deeper = real object).")
     max_ratio: float = Field(default=0.97, ge=0.0, le=1.2,
                              description="Lightest shadow: brightness ratio I/B at most this.")
