@@ -104,3 +104,14 @@ def test_optional_lift_rule_keeps_a_crouch_standing():
     assert classify_pose(crouch, lifted).as_tuple()[:2] == ("down", "down")
     knee = figure(left_leg=(70, 0))  # one knee raised: that foot is well above the other
     assert classify_pose(knee, lifted).as_tuple()[:2] == ("up", "down")
+
+
+def test_a_knee_raised_to_horizontal_with_some_toe_out_is_up_not_side():
+    j = figure(left_leg=(86, 0))
+    # turn the thigh 11 degrees outwards (the fitted skeleton of a knee raise did this)
+    hip, knee = j[JOINT_INDEX["left_hip"]], j[JOINT_INDEX["left_knee"]]
+    v = knee - hip
+    c, s = math.cos(math.radians(11)), math.sin(math.radians(11))
+    j[JOINT_INDEX["left_knee"]] = hip + np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+    assert abs(pose_angles(j).left_leg_abd - 11) < 2
+    assert classify_pose(j).left_leg == "up"

@@ -51,7 +51,7 @@ class PoseAngles:
     ``*_arm_azimuth`` angle of its horizontal part from straight out sideways
     (0 out sideways, 90 forward or back, 180 across the body).
     Legs (gravity frame, body's facing): ``*_leg_flex`` thigh swung forward of
-    hanging vertical; ``*_leg_abd`` swung out sideways; ``*_leg_lift`` the
+    hanging vertical; ``*_leg_abd`` swung out of the sagittal plane, sideways; ``*_leg_lift`` the
     foot's height above the other foot, metres (not degrees).
     Torso: ``torso_lean`` spine leaning forward of vertical.
     """
@@ -118,9 +118,10 @@ def pose_angles(joints: np.ndarray) -> PoseAngles | None:
         t = _unit(j[_J[f"{side}_knee"]] - j[_J[f"{side}_hip"]])
         if t is None:
             return 0.0, 0.0
-        down = -float(t @ _Z)
-        flex = _deg(math.atan2(float(t @ fwd_h), down))
-        abd = _deg(math.atan2(sign * float(t @ lat_h), down))
+        flex = _deg(math.atan2(float(t @ fwd_h), -float(t @ _Z)))
+        # out of the sagittal plane (not atan2 against the vertical: a thigh raised forward to
+        # horizontal has almost no vertical part, and a little toe-out would read as a side swing)
+        abd = _deg(math.asin(max(-1.0, min(1.0, sign * float(t @ lat_h)))))
         return flex, abd
 
     la, ra = arm("left", 1.0), arm("right", -1.0)
