@@ -54,6 +54,7 @@ def test_frame_scores_skip_views_without_player_and_dark_ones():
     assert s["views"] == [0, 2] and s["iou"] == [0.0, 1.0] and s["lost"][0] == [3]
     out = sm.summarise([s])
     assert out["segmentation_iou"] == 0.5 and out["segmentation_lost_part_views"] == 1
+    assert out["segmentation_lost_limb_views"] == 0          # label 3 is the torso, not a limb
 
 
 def test_joint_hits_and_body_area():

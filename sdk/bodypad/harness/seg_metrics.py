@@ -89,6 +89,13 @@ def frame_scores(masks: Sequence[np.ndarray | None], truth: Any) -> dict[str, An
     return out
 
 
+def _limb_labels() -> set[int]:
+    """Part labels of arms and legs (hands and feet included) in the synthetic world's PART_NAMES."""
+    from bodypad.synthetic.actor import PART_NAMES
+
+    return {i for i, n in enumerate(PART_NAMES) if n.endswith(("_arm", "_leg", "_hand", "_foot"))}
+
+
 def iou_views(masks: Sequence[np.ndarray | None], truth: Any) -> float:
     """Mean IoU of one frame set over the views with the player in view (NaN when none)."""
     ious = frame_scores(masks, truth)["iou"]
@@ -100,7 +107,8 @@ def summarise(scores: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
     ``segmentation_iou``: mean IoU over (frame, view) pairs with the player in
     view; ``segmentation_iou_min``; ``segmentation_shadow_fraction``: mean shadow
-    fraction; ``segmentation_lost_part_views``: (frame, view) pairs with a part lost;
+    fraction; ``segmentation_lost_part_views``: (frame, view) pairs with a part lost
+    (hair included); ``segmentation_lost_limb_views``: those where an arm or leg part is lost;
     ``segmentation_views``: pairs scored.
     """
     ious = [x for s in scores for x in s["iou"]]
@@ -108,7 +116,9 @@ def summarise(scores: Sequence[dict[str, Any]]) -> dict[str, Any]:
     lost = [x for s in scores for x in s["lost"]]
     if not ious:
         return {"segmentation_views": 0}
+    limbs = _limb_labels()
     return {
+        "segmentation_lost_limb_views": int(sum(1 for x in lost if set(x) & limbs)),
         "segmentation_iou": float(np.mean(ious)),
         "segmentation_iou_min": float(np.min(ious)),
         "segmentation_shadow_fraction": float(np.mean(shadows)),
