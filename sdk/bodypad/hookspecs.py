@@ -64,7 +64,7 @@ def bodypad_register_foreground(register: Callable[..., None]) -> None:
     Called once per plugin manager, when it is made.
 
     :param register: ``register(name, factory)`` where ``factory(camera,
-        config) -> bodypad.segment.ForegroundExtractor`` makes one extractor
+        config) -> bodypad.pipeline.segment.ForegroundExtractor`` makes one extractor
         per camera. ``SegmentConfig.method`` selects one by name.
     :return: nothing.
     """
