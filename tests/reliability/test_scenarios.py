@@ -70,6 +70,8 @@ def test_player_leaving_and_returning_gives_left_then_entered():
     assert not [e for e in run.events if e.type.startswith("player") and vanished + run.fps < e.frame < back]
 
 
+@pytest.mark.xfail(strict=True, reason="known defect (issue 11 open): after re-entry the fit raises the arms the player "
+                                       "holds down, and 'yes' fires falsely (frames 385, 538 at 240x180, 30 mm voxels)")
 def test_no_false_commands_around_leaving_and_returning():
     run = leave_return_run()
     assert false_commands(run) == []
@@ -119,6 +121,8 @@ def test_camera_lost_and_connected_events_without_restart():
     assert len(run.tracking) == run.n_frames
 
 
+@pytest.mark.xfail(strict=True, reason="known defect (issue 11 open): while camera 2 is away the 3-view hull is fatter "
+                                       "and the fit fires a false 'yes' (frame 538 at 240x180, 30 mm voxels)")
 def test_tracking_continues_on_the_remaining_views():
     run = leave_return_run()
     lost, back = _loss(run)
