@@ -40,29 +40,24 @@ class Registry:
     foreground: dict[str, tuple[Callable[..., Any], str]] = field(default_factory=dict)
 
     def backend(self, scheme: str) -> Callable[..., Any]:
-        try:
-            return self.backends[scheme][0]
-        except KeyError:
-            known = ", ".join(sorted(self.backends)) or "none"
-            raise BodypadInputError(
-                f"no camera backend for scheme {scheme!r}", field="source", expected=f"one of: {known}", got=scheme
-            ) from None
+        """The factory registered for URI ``scheme``."""
+        return _lookup(self.backends, scheme, what="camera backend for scheme", field="source")
 
     def grammar(self, name: str) -> Callable[..., Any]:
-        try:
-            return self.grammars[name][0]
-        except KeyError:
-            known = ", ".join(sorted(self.grammars)) or "none"
-            raise BodypadInputError(f"no grammar named {name!r}", field="grammar", expected=f"one of: {known}", got=name) from None
+        """The grammar factory registered as ``name``."""
+        return _lookup(self.grammars, name, what="grammar named", field="grammar")
 
     def foreground_factory(self, name: str) -> Callable[..., Any]:
-        try:
-            return self.foreground[name][0]
-        except KeyError:
-            known = ", ".join(sorted(self.foreground)) or "none"
-            raise BodypadInputError(
-                f"no foreground extractor named {name!r}", field="segment.method", expected=f"one of: {known}", got=name
-            ) from None
+        """The foreground-extractor factory registered as ``name``."""
+        return _lookup(self.foreground, name, what="foreground extractor named", field="segment.method")
+
+
+def _lookup(table: dict[str, tuple[Callable[..., Any], str]], name: str, *, what: str, field: str) -> Callable[..., Any]:
+    try:
+        return table[name][0]
+    except KeyError:
+        known = ", ".join(sorted(table)) or "none"
+        raise BodypadInputError(f"no {what} {name!r}", field=field, expected=f"one of: {known}", got=name) from None
 
 
 def _allowed() -> set[str] | None:
