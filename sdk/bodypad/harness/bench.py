@@ -20,28 +20,16 @@ import os
 import platform
 import threading
 import time
-from typing import Any, Callable
+from typing import Any
 
 import cv2
 import numpy as np
 
-__all__ = ["run_bench", "format_table", "median_ms", "machine", "rss_mb", "render_frames", "e2e"]
+__all__ = ["run_bench", "format_table", "machine", "rss_mb", "render_frames", "e2e"]
 
 from bodypad.hookspecs import hookimpl
 
 log = logging.getLogger(__name__)
-
-
-def median_ms(fn: Callable[[int], Any], n: int, warmup: int = 3) -> float:
-    """Median wall time of ``fn(i)`` over ``n`` calls after ``warmup``, milliseconds."""
-    for i in range(warmup):
-        fn(i)
-    ts = []
-    for i in range(n):
-        t0 = time.perf_counter()
-        fn(warmup + i)
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts) * 1000.0)
 
 
 def machine() -> dict[str, Any]:

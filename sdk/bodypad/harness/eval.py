@@ -55,7 +55,7 @@ class SequenceRecord:
 
 class _Progress:
     def __init__(self, total: int, label: str, enabled: bool) -> None:
-        self.total, self.label, self.enabled = total, label, enabled and sys.stderr.isatty() or enabled == "force"
+        self.total, self.label, self.enabled = total, label, enabled and sys.stderr.isatty()
         self.t0 = time.perf_counter()
 
     def update(self, i: int) -> None:
