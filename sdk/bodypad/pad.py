@@ -2,18 +2,26 @@
 
 Pygame-like verbs on the game's thread — :meth:`Pad.poll` (non-blocking),
 :meth:`Pad.wait`, iteration, :meth:`Pad.peek`, :attr:`Pad.state`,
-:meth:`Pad.close` — while capture and processing run on two background
+:meth:`Pad.close` — while capture and processing run on background
 threads, so the game loop never blocks:
 
 - the **capture** thread reads frame sets from the backend into a small
   queue (``PadConfig.frame_queue_size``). For a *live* source the oldest
-  waiting set is dropped when the queue is full (stale frames are dropped,
-  not queued: latency stays bounded; drops are counted and reported as
-  ``frames_dropped``). A recording or the synthetic world is read in
-  lock-step: every frame is processed.
-- the **processing** thread runs the pipeline (segmentation → carving →
-  fitting → pose → commands), derives device events (camera, player,
-  tracking), calls the observer hooks and queues the events.
+  waiting set is dropped when the queue is full, and the segmentation
+  thread always takes the newest waiting set (stale frames are dropped, not
+  queued: a set never waits behind an older one, so latency stays one
+  processing time; drops are counted and reported as ``frames_dropped``).
+  A recording or the synthetic world is read in lock-step: every frame is
+  processed.
+- the **segmentation** thread computes the silhouettes of frame set N+1
+  (``Pipeline.segment``, itself spreading the cameras over the cores) while
+- the **processing** thread carves, fits and interprets frame set N
+  (``Pipeline.finish``), derives device events (camera, player, tracking),
+  calls the observer hooks and queues the events. Frame sets stay in order
+  and each stage's state is touched by one thread only, so the results are
+  those of ``Pipeline.process`` called frame by frame (tested). A pipeline
+  without the two halves (a custom ``pipeline=`` factory) is run whole on
+  the processing thread.
 
 The event queue is bounded (``PadConfig.event_queue_size``); when full the
 oldest event is discarded and the next poll starts with an
@@ -117,7 +125,7 @@ class Pad:
     """
 
     def __init__(self, backend: Backend, *, pipeline: Any, config: PadConfig, registry: Any = None,
-                 grammars: Sequence[Any] = (), owns_backend: bool = True) -> None:
+                 grammars: Sequence[Any] = (), owns_backend: bool = True, pipelined: bool = True) -> None:
         self.backend = backend
         self.pipeline = pipeline
         self.config = config
@@ -135,7 +143,12 @@ class Pad:
         self._overflow = 0
         self._overflow_total = 0
         self._frames: queue.Queue = queue.Queue(maxsize=config.frame_queue_size)
-        self._dropped = 0
+        self._split = bool(pipelined and callable(getattr(pipeline, "segment", None))
+                           and callable(getattr(pipeline, "finish", None)))
+        # Segmented sets waiting for the processing thread: one, so segmentation runs at most one set ahead.
+        self._segmented: queue.Queue = queue.Queue(maxsize=1)
+        self._dropped = 0          # by the capture thread (queue full)
+        self._dropped_stale = 0    # by the segmentation thread (a newer set was waiting)
         self._dropped_reported = 0
         self._stop = threading.Event()
         self._ended = False
@@ -143,8 +156,11 @@ class Pad:
         self._error: BaseException | None = None
         self._state = PadState(cameras={n: {"connected": False} for n in self.rig.names})
         self._capture = threading.Thread(target=self._capture_loop, name="bodypad-capture", daemon=True)
+        self._segmenter = threading.Thread(target=self._segment_loop, name="bodypad-segment", daemon=True)
         self._worker = threading.Thread(target=self._process_loop, name="bodypad-process", daemon=True)
         self._capture.start()
+        if self._split:
+            self._segmenter.start()
         self._worker.start()
 
     # --- the game's verbs -------------------------------------------------------------------
@@ -222,7 +238,12 @@ class Pad:
                 self.backend.close()
             except Exception as exc:  # closing must not raise over the game's own exception
                 log.warning("closing the source failed: %s", exc)
+        if self._split:
+            self._segmenter.join(timeout=5.0)
         self._worker.join(timeout=5.0)
+        close = getattr(self.pipeline, "close", None)
+        if callable(close) and not self._worker.is_alive():
+            close()
         self._state = replace(self._state, running=False)
 
     def __enter__(self) -> "Pad":
@@ -315,18 +336,75 @@ class Pad:
                         except queue.Empty:
                             pass
 
+    def _put(self, q: queue.Queue, item: Any) -> None:
+        """Put, waiting while the consumer is busy; on close, make room (nobody consumes any more)."""
+        while True:
+            try:
+                q.put(item, timeout=0.2)
+                return
+            except queue.Full:
+                if self._stop.is_set():
+                    try:
+                        q.get_nowait()
+                    except queue.Empty:
+                        pass
+
+    def _next_frames(self) -> tuple[Any, bool]:
+        """``(frame set or None, ended)``: the next set to process — for a live source the newest waiting."""
+        try:
+            fs = self._frames.get(timeout=0.2)
+        except queue.Empty:
+            return None, False
+        if fs is _END:
+            return None, True
+        while self.live:
+            try:
+                newer = self._frames.get_nowait()
+            except queue.Empty:
+                break
+            if newer is _END:
+                return fs, True
+            self._dropped_stale += 1  # only this thread counts these
+            fs = newer
+        return fs, False
+
+    def _segment_loop(self) -> None:
+        try:
+            ended = False
+            while not ended and not self._stop.is_set():
+                fs, ended = self._next_frames()
+                if fs is not None:
+                    self._put(self._segmented, (fs, self.pipeline.segment(fs)))
+        except BaseException as exc:
+            log.error("pad segmentation failed: %s: %s", type(exc).__name__, exc)
+            self._error = exc
+        finally:
+            self._put(self._segmented, _END)
+
+    def _next_work(self) -> tuple[Any, bool]:
+        """``(work or None, ended)``: a segmented set (split pipeline) or a frame set (whole pipeline)."""
+        if not self._split:
+            return self._next_frames()
+        try:
+            work = self._segmented.get(timeout=0.2)
+        except queue.Empty:
+            return None, False
+        return (None, True) if work is _END else (work, False)
+
     def _process_loop(self) -> None:
         try:
-            while not self._stop.is_set():
-                try:
-                    fs = self._frames.get(timeout=0.2)
-                except queue.Empty:
-                    if self._backend_events:  # no frames at all (every camera lost): still tell the game why
+            ended = False
+            while not ended and not self._stop.is_set():
+                work, ended = self._next_work()
+                if work is None:
+                    if not ended and self._backend_events:  # no frames at all (every camera lost): say why
                         self._emit(self.backend.pop_events())
                     continue
-                if fs is _END:
-                    break
-                self._process(fs)
+                if self._split:
+                    fs, half = work
+                    self._process(fs, self.pipeline.finish(half))
+                else:
+                    self._process(work, self.pipeline.process(work))
         except BaseException as exc:
             log.error("pad processing failed: %s: %s", type(exc).__name__, exc)
             self._error = exc
@@ -336,15 +414,14 @@ class Pad:
                 self._cond.notify_all()
             self._state = replace(self._state, running=False)
 
-    def _process(self, fs: FrameSet) -> None:
+    def _process(self, fs: FrameSet, res: Any) -> None:
         events: list[BaseEvent] = []
-        dropped = self._dropped
+        dropped = self._dropped + self._dropped_stale
         if dropped > self._dropped_reported:
             events.append(FramesDroppedEvent(t=fs.t, frame=fs.index, count=dropped - self._dropped_reported, reason="stale"))
             self._dropped_reported = dropped
         if self._backend_events:  # camera hot-plug and capture drops, as the backend saw them
             events.extend(self.backend.pop_events())
-        res = self.pipeline.process(fs)
         status = self.backend.status() if hasattr(self.backend, "status") else {}
         fit = res.fit
         events.extend(self._device.step(fs.index, fs.t, fs.present, fit, status))

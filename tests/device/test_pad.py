@@ -5,6 +5,7 @@ from __future__ import annotations
 import threading
 import time
 
+import numpy as np
 import pytest
 
 import bodypad
@@ -175,3 +176,108 @@ def test_bad_sources_are_clear_input_errors():
     assert "nosuch" in str(ei.value)
     with pytest.raises(bodypad.GrammarError):
         open_pad(grammar="no-such-grammar")
+
+
+# --- the real pipeline on the pad's threads: the same results as the plain sequential path ---------
+
+class Results:
+    """Observer: every FrameResult the pad produced, in the order they reached the game."""
+
+    def __init__(self):
+        self.results = []
+
+    @bodypad.hookimpl
+    def bodypad_on_frame(self, result):
+        self.results.append(result)
+
+
+def _same_result(a, b):
+    assert a.index == b.index
+    assert all((x is None and y is None) or np.array_equal(x, y) for x, y in zip(a.masks, b.masks, strict=True))
+    assert np.array_equal(a.hull.indices, b.hull.indices) and np.array_equal(a.hull.views, b.hull.views)
+    assert a.fit.state == b.fit.state and a.fit.tracked == b.fit.tracked
+    assert np.array_equal(a.fit.joints, b.fit.joints, equal_nan=True)
+    assert np.array_equal(a.fit.confidence, b.fit.confidence, equal_nan=True)
+    assert a.pose == b.pose
+    assert [e.model_dump() for e in a.events] == [e.model_dump() for e in b.events]
+
+
+@pytest.fixture(scope="module")
+def synthetic_frames():
+    from bodypad.synthetic import World
+
+    world = World("man", motion="commands", cameras=4, size=(320, 240), seed=0, seconds=7.0)
+    return world, [world.frame(i) for i in range(world.n_frames)]
+
+
+def _pipeline_factory(workers):
+    from bodypad.pipeline.run import Pipeline
+
+    def make(rig, config, registry, *, interpreter=None):
+        return Pipeline(rig, config, registry, interpreter=interpreter, workers=workers)
+
+    return make
+
+
+def test_threaded_pad_gives_the_same_results_as_the_sequential_pipeline(synthetic_frames):
+    from bodypad.capture.backend import FrameSet
+    from bodypad.capture.memory import MemoryBackend
+    from bodypad.pipeline.interpret import Interpreter
+    from bodypad.pipeline.grammars import resolve_grammars
+    from bodypad.plugins import make_plugin_manager
+
+    world, frames = synthetic_frames
+    cfg = PadConfig()
+    reg = make_plugin_manager()
+    plain = _pipeline_factory(1)(world.rig, cfg, reg,
+                                 interpreter=Interpreter(cfg.interpret, resolve_grammars(None, registry=reg, config=cfg.interpret)))
+    assert plain.workers == 1
+    expected = [plain.process(FrameSet(index=i, t=i / world.fps, images=tuple(f))) for i, f in enumerate(frames)]
+
+    rec = Results()
+    with bodypad.open(MemoryBackend(world.rig, frames, fps=world.fps), pipeline=_pipeline_factory(2),
+                      plugins=[rec]) as pad:
+        assert pad._split and pad.pipeline.workers == 2  # the path under test: two halves, cameras on 2 threads
+        events = list(pad)
+    assert len(rec.results) == len(expected) == len(frames)
+    for a, b in zip(rec.results, expected):
+        _same_result(a, b)
+    assert sum(r.fit.tracked for r in expected) > len(frames) // 2  # a real session, not an empty scene
+    assert [e.name for e in events if e.type == "command"] == [e.name for r in expected for e in r.events
+                                                                if e.type == "command"]
+
+
+def test_a_live_source_on_the_threaded_pad_processes_newest_sets_in_order(synthetic_frames):
+    from bodypad.capture.memory import MemoryBackend
+
+    world, frames = synthetic_frames
+    rec = Results()
+    src = MemoryBackend(world.rig, frames[:60], fps=200.0, live=True, pace=True)  # faster than the pad
+    with bodypad.open(src, pipeline=_pipeline_factory(2), plugins=[rec]) as pad:
+        events = list(pad)
+        s = pad.state
+    seen = [r.index for r in rec.results]
+    assert seen == sorted(set(seen)) and seen[-1] == 59  # in order, none twice, the last one processed
+    assert s.frames_dropped > 0 and s.frames_processed + s.frames_dropped == 60
+    assert sum(e.count for e in events if e.type == "frames_dropped") == s.frames_dropped
+
+
+def test_a_segmentation_failure_on_its_thread_reaches_the_game_thread():
+    base = fake_pipeline(SCRIPT)
+
+    class Split(base):
+        def segment(self, fs):
+            if fs.index == 7:
+                raise RuntimeError("segmentation exploded")
+            return fs
+
+        def finish(self, fs):
+            return self.process(fs)
+
+    with open_pad(pipeline=Split) as pad:
+        assert pad._split
+        with pytest.raises(RuntimeError, match="segmentation exploded"):
+            for _ in range(1000):
+                pad.wait(1.0)
+        assert pad.ended
+        assert pad.state.frames_processed == 7  # every set before the failing one was finished

@@ -2,8 +2,17 @@
 
 :class:`Pipeline` is plain typed objects called in order (pluggy is for
 setup and observers, not for this loop). It is what the pad runs on its
-worker thread and what ``bodypad eval`` / ``bodypad track`` run in
+worker threads and what ``bodypad eval`` / ``bodypad track`` run in
 lock-step.
+
+A frame set goes through two halves, so that the pad can run them on two
+threads (segmenting frame set N+1 while frame set N is carved and fitted):
+:meth:`Pipeline.segment` (per-camera silhouettes) and :meth:`Pipeline.finish`
+(carving, fitting, interpretation); :meth:`Pipeline.process` is the two in a
+row. Segmentation itself runs the cameras on ``workers`` threads (OpenCV and
+the large numpy operations release the GIL); ``workers=1`` is the plain
+sequential path, and both give the same masks, bit for bit
+(``tests/device/test_pad.py``).
 
 Interpretation (pose and commands) is passed in as an ``interpreter``
 object with ``update(fit: FitResult, t: float, frame: int) -> (pose, events)``
@@ -13,9 +22,16 @@ the skeleton.
 
 from __future__ import annotations
 
+import itertools
 import logging
+import os
+import threading
 import time
-from typing import Any, Protocol
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Any, Protocol, Sequence
+
+import numpy as np
 
 from bodypad.camera import CameraGroup
 from bodypad.capture.backend import FrameSet
@@ -24,13 +40,30 @@ from bodypad.models.config import PadConfig
 from bodypad.models.grid import VoxelGridSpec
 from bodypad.pipeline.types import FitResult, FrameResult
 
-__all__ = ["Pipeline", "Interpreter"]
+__all__ = ["Pipeline", "Interpreter", "Segmented", "default_workers"]
 
 log = logging.getLogger(__name__)
 
 
 class Interpreter(Protocol):
     def update(self, fit: FitResult, t: float, frame: int) -> tuple[Any, list]: ...
+
+
+def default_workers(n_cameras: int) -> int:
+    """Threads that segment a frame set's cameras: one per core, at most 2 and at most one per camera."""
+    env = os.environ.get("BODYPAD_SEGMENT_WORKERS")
+    if env:
+        return max(1, int(env))
+    return max(1, min(2, os.cpu_count() or 1, n_cameras))
+
+
+@dataclass
+class Segmented:
+    """The first half of a frame set's processing: its silhouettes (``Pipeline.segment``)."""
+
+    fs: FrameSet
+    masks: list[np.ndarray | None]
+    ms: float
 
 
 class Pipeline:
@@ -48,10 +81,15 @@ class Pipeline:
         The voxel grid; default ``carve.default_grid(rig, config.carve)``.
     interpreter:
         Turns each :class:`FitResult` into ``(pose, events)``; optional.
+    workers:
+        Threads segmenting the cameras of one frame set (the calling thread
+        is one of them); default :func:`default_workers` (the number of cores,
+        at most 2; ``$BODYPAD_SEGMENT_WORKERS`` overrides). 1 = sequential.
     """
 
     def __init__(self, rig: Rig, config: PadConfig, registry: Any = None, *,
-                 grid: VoxelGridSpec | None = None, interpreter: Interpreter | None = None) -> None:
+                 grid: VoxelGridSpec | None = None, interpreter: Interpreter | None = None,
+                 workers: int | None = None) -> None:
         from bodypad.pipeline.carve import Carver, default_grid
         from bodypad.pipeline.fit import Tracker
         from bodypad.pipeline.segment import Segmenter
@@ -64,15 +102,56 @@ class Pipeline:
         self.carver = Carver(self.cameras, self.grid, config.carve)
         self.tracker = Tracker(config.fit, self.grid)
         self.interpreter = interpreter
+        self.workers = int(workers) if workers is not None else default_workers(len(rig.cameras))
+        self._pool: ThreadPoolExecutor | None = None
+        self._pool_lock = threading.Lock()
+
+    # --- the two halves ----------------------------------------------------------------------
+
+    def segment(self, fs: FrameSet) -> Segmented:
+        """Silhouettes of one frame set, the cameras on ``workers`` threads."""
+        t0 = time.perf_counter()
+        masks = self.segment_images(fs.images)
+        return Segmented(fs, masks, (time.perf_counter() - t0) * 1e3)
+
+    def segment_images(self, images: Sequence[np.ndarray | None]) -> list[np.ndarray | None]:
+        """Per camera an (H, W) bool mask (None where the image is None); the same as ``Segmenter.apply``."""
+        seg = self.segmenter
+        live = [c for c, im in enumerate(images) if im is not None]
+        if self.workers <= 1 or len(live) <= 1:
+            return seg.apply(list(images))
+        seg._check_count(images)
+        # Each camera's state is its own (its extractor, background, last mask); the frame counter is
+        # read-only during a set and advanced once after it, exactly as Segmenter.apply does.
+        one = getattr(seg, "apply_one", None) or seg._apply_one
+        out: list[np.ndarray | None] = [None] * len(images)
+        todo = iter(live)
+
+        def work() -> None:
+            for c in todo:  # next() on a shared iterator: each camera is taken by exactly one thread
+                out[c] = one(c, images[c])
+
+        helpers = [self._executor().submit(work) for _ in range(min(self.workers, len(live)) - 1)]
+        try:
+            work()
+        finally:
+            errors = [h.exception() for h in helpers]
+        for e in errors:
+            if e is not None:
+                raise e
+        seg.frame += 1
+        return out
+
+    def finish(self, seg: Segmented) -> FrameResult:
+        """The stages after segmentation for a segmented frame set; stage times in ``timings_ms``."""
+        fs = seg.fs
+        res = self.process_masks(fs.index, fs.t, seg.masks, arrival=fs.arrival)
+        res.timings_ms = {"segment": seg.ms, **res.timings_ms}
+        return res
 
     def process(self, fs: FrameSet) -> FrameResult:
         """Run every stage on one frame set; stage times in ``timings_ms``."""
-        t0 = time.perf_counter()
-        masks = self.segmenter.apply(list(fs.images))
-        seg_ms = (time.perf_counter() - t0) * 1e3
-        res = self.process_masks(fs.index, fs.t, masks, arrival=fs.arrival)
-        res.timings_ms = {"segment": seg_ms, **res.timings_ms}
-        return res
+        return self.finish(self.segment(fs))
 
     def process_masks(self, index: int, t: float, masks: list, *, arrival: float = 0.0) -> FrameResult:
         """The stages after segmentation, from given silhouettes (e.g. the synthetic world's true masks)."""
@@ -92,3 +171,17 @@ class Pipeline:
     def reset(self) -> None:
         """Forget tracking state (e.g. after a long gap)."""
         self.tracker.reset()
+
+    def close(self) -> None:
+        """Stop the segmentation helper threads (idempotent; a later frame set starts them again)."""
+        with self._pool_lock:
+            pool, self._pool = self._pool, None
+        if pool is not None:
+            pool.shutdown(wait=True)
+
+    def _executor(self) -> ThreadPoolExecutor:
+        with self._pool_lock:
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(max_workers=max(1, self.workers - 1),
+                                                thread_name_prefix="bodypad-segment")
+            return self._pool
