@@ -35,3 +35,8 @@ def test_bench_quick_writes_the_performance_keys(tmp_path):
     assert set(r["stages_ms_20mm"]) >= {"segment", "carve", "fit", "interpret"}
     assert r["carve_20mm"]["speedup"] > 1
     assert r["e2e_20mm"]["frames"] > 0 and r["e2e_20mm"]["fps"] > 0
+    # the pad's own memory, measured apart from the bench's pre-rendered frames
+    mem = r["memory"]
+    assert 0 < mem["pad_mb_20mm"] < mem["rss_mb_20mm"] and math.isfinite(mem["growth_mb_20mm"])
+    assert mem["growth_sets"] > 0
+    assert r["e2e_20mm"]["pipelined"] and r["e2e_20mm"]["cpu_ms_per_set"] > 0

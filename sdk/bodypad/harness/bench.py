@@ -10,22 +10,35 @@ median processing ms, and the median latency from a set's arrival to its
 results), ``stages_ms_20mm``, ``carve_20mm`` (with the naive
 ``cv2.projectPoints`` reference measured in the same run), ``cameras_fps_20mm``,
 ``memory`` and ``machine``.
+
+``memory``: this process's RSS holds the pre-rendered frames, so the pad's
+own resident memory is measured in a subprocess
+(:mod:`bodypad.harness.pad_memory`) fed from an on-disk frame cache opened
+as a memory map: ``pad_mb_20mm`` / ``pad_mb_10mm`` (anonymous resident
+memory after warm-up minus the interpreter's baseline) and ``growth_mb_20mm``
+over ``growth_sets`` frame sets (15,000 = ten minutes at 25 fps).
 """
 
 from __future__ import annotations
 
 import gc
+import json
 import logging
 import os
 import platform
+import subprocess
+import sys
+import tempfile
 import threading
 import time
+from pathlib import Path
 from typing import Any
 
 import cv2
 import numpy as np
 
-__all__ = ["run_bench", "format_table", "machine", "rss_mb", "render_frames", "e2e"]
+__all__ = ["run_bench", "format_table", "machine", "rss_mb", "render_frames", "e2e", "write_frame_cache",
+           "pad_memory"]
 
 from bodypad.hookspecs import hookimpl
 
@@ -74,6 +87,30 @@ def render_frames(n: int, *, cameras: int = 4, size: tuple[int, int] = (640, 480
     return world, frames, skip
 
 
+def write_frame_cache(frames: list, path: Path) -> Path:
+    """Frame sets → one ``.npy`` (sets, cameras, H, W, 3) uint8 file, for :func:`pad_memory` to memory-map."""
+    import numpy.lib.format as npf
+
+    first = frames[0][0]
+    arr = npf.open_memmap(path, mode="w+", dtype=np.uint8, shape=(len(frames), len(frames[0])) + first.shape)
+    for i, fs in enumerate(frames):
+        for c, im in enumerate(fs):
+            arr[i, c] = im
+    arr.flush()
+    del arr
+    return path
+
+
+def pad_memory(cache: Path, *, voxel_m: float, sets: int, warm_sets: int, timeout_s: float = 7200.0) -> dict[str, Any]:
+    """The pad's own memory, measured by :mod:`bodypad.harness.pad_memory` in a process of its own."""
+    cmd = [sys.executable, "-m", "bodypad.harness.pad_memory", "--frames", str(cache), "--voxel", str(voxel_m),
+           "--sets", str(sets), "--warm", str(warm_sets)]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, check=False)
+    if done.returncode != 0:
+        raise RuntimeError(f"pad memory run failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
 class _FrameClock:
     """Observer plugin: when each frame's results became available (bodypad_on_frame)."""
 
@@ -90,7 +127,7 @@ class _FrameClock:
 
 
 def _through_pad(world: Any, frames: list, *, voxel_m: float, live: bool, rate_fps: float,
-                 seconds_cap: float) -> list[tuple[int, float, float, float]]:
+                 seconds_cap: float) -> tuple[list[tuple[int, float, float, float]], dict[str, Any]]:
     import bodypad
     from bodypad.capture.memory import MemoryBackend
 
@@ -99,11 +136,15 @@ def _through_pad(world: Any, frames: list, *, voxel_m: float, live: bool, rate_f
     cfg = {"carve": {"voxel_m": voxel_m, "bounds": [list(map(float, lo)), list(map(float, hi))]}}
     backend = MemoryBackend(world.rig, frames, fps=rate_fps, live=live, pace=live)
     t_start = time.perf_counter()
+    c_start = time.process_time()
     with bodypad.open(backend, config=cfg, plugins=[clock]) as pad:
         while not pad.ended and time.perf_counter() - t_start < seconds_cap:
             pad.poll()
             time.sleep(0.002)
-    return list(clock.done)
+        info = {"pipelined": bool(getattr(pad, "_split", False)),
+                "segment_workers": int(getattr(pad.pipeline, "workers", 1)),
+                "cpu_s": time.process_time() - c_start}
+    return list(clock.done), info
 
 
 def e2e(world: Any, frames: list, *, voxel_m: float, skip: int, latency_frames: int = 100,
@@ -118,25 +159,32 @@ def e2e(world: Any, frames: list, *, voxel_m: float, skip: int, latency_frames: 
     for real cameras. The first ``skip`` sets (the empty scene the background
     model learns from) are delivered but not counted.
     """
-    done = [d for d in _through_pad(world, frames, voxel_m=voxel_m, live=False, rate_fps=world.fps,
-                                    seconds_cap=seconds_cap) if d[0] >= skip]
-    out: dict[str, float] = {"fps": 0.0, "ms_median": float("nan"), "latency_ms_median": float("nan"),
-                             "frames": len(done)}
+    all_done, info = _through_pad(world, frames, voxel_m=voxel_m, live=False, rate_fps=world.fps,
+                                  seconds_cap=seconds_cap)
+    done = [d for d in all_done if d[0] >= skip]
+    out: dict[str, Any] = {"fps": 0.0, "ms_median": float("nan"), "latency_ms_median": float("nan"),
+                           "frames": len(done), **{k: v for k, v in info.items() if k != "cpu_s"}}
     if len(done) >= 3:
         out["fps"] = float((len(done) - 1) / max(done[-1][2] - done[0][2], 1e-9))
         out["ms_median"] = float(np.median([d[3] for d in done]))
+        # CPU seconds of the whole process per frame set (every set, warm-up included): what the pad costs a
+        # game on a shared machine, and with fps the parallelism it got (cpu_ms_per_set * fps / 1000 cores)
+        out["cpu_ms_per_set"] = float(info["cpu_s"] / max(1, len(all_done)) * 1e3)
     if latency_frames <= 0:
         return out
-    paced = [d for d in _through_pad(world, frames[: skip + latency_frames], voxel_m=voxel_m, live=True,
-                                     rate_fps=world.fps, seconds_cap=seconds_cap) if d[0] >= skip]
+    paced_all, _ = _through_pad(world, frames[: skip + latency_frames], voxel_m=voxel_m, live=True,
+                                rate_fps=world.fps, seconds_cap=seconds_cap)
+    paced = [d for d in paced_all if d[0] >= skip]
     if paced:
-        out["latency_ms_median"] = float(np.median([(d[2] - d[1]) * 1e3 for d in paced]))
+        lat = [(d[2] - d[1]) * 1e3 for d in paced]
+        out["latency_ms_median"] = float(np.median(lat))
+        out["latency_ms_p90"] = float(np.percentile(lat, 90))
         out["latency_frames"] = len(paced)
     return out
 
 
-def stages(world: Any, frames: list, *, voxel_m: float, skip: int) -> dict[str, float]:
-    """Median ms per stage, lock-step through the plain :class:`Pipeline`."""
+def stages(world: Any, frames: list, *, voxel_m: float, skip: int, workers: int = 1) -> dict[str, float]:
+    """Median ms per stage, lock-step through the plain :class:`Pipeline` (``workers=1``: cameras in turn)."""
     from bodypad.capture.backend import FrameSet
     from bodypad.models.config import PadConfig
     from bodypad.models.grid import VoxelGridSpec
@@ -148,12 +196,13 @@ def stages(world: Any, frames: list, *, voxel_m: float, skip: int) -> dict[str, 
     cfg = PadConfig.model_validate({"carve": {"voxel_m": voxel_m}})
     reg = make_plugin_manager()
     pipe = Pipeline(world.rig, cfg, reg, grid=VoxelGridSpec(lo=tuple(lo), hi=tuple(hi), voxel_m=voxel_m),
-                    interpreter=make_interpreter(config=cfg, registry=reg))
+                    interpreter=make_interpreter(config=cfg, registry=reg), workers=workers)
     times: list[dict[str, float]] = []
     for i, imgs in enumerate(frames):
         res = pipe.process(FrameSet(index=i, t=i / world.fps, images=tuple(imgs)))
         if i >= skip:
             times.append(res.timings_ms)
+    pipe.close()
     return {k: float(np.median([t[k] for t in times])) for k in times[0]}
 
 
@@ -167,8 +216,13 @@ def _moving(mask_sets) -> list:
     return out
 
 
-def run_bench(*, frames: int = 200, quick: bool = False) -> dict[str, Any]:
-    """Run every measurement that the existing stages allow; see the module docstring for keys."""
+def run_bench(*, frames: int = 200, quick: bool = False, growth_sets: int | None = None) -> dict[str, Any]:
+    """Run every measurement that the existing stages allow; see the module docstring for keys.
+
+    ``growth_sets``: frame sets of the memory-growth run at 20 mm (default
+    ``$BODYPAD_BENCH_GROWTH_SETS`` or 1500; 15,000 is ten minutes of a 25 fps
+    camera, run once for docs/performance.md).
+    """
     from bodypad.synthetic import World, render_rate
 
     out: dict[str, Any] = {"machine": machine()}
@@ -209,6 +263,28 @@ def run_bench(*, frames: int = 200, quick: bool = False) -> dict[str, Any]:
             del im
             gc.collect()
         out["cameras_fps_20mm"] = cams
+    out["memory"].update(_pad_memory(imgs, skip, quick=quick, growth_sets=growth_sets))
+    return out
+
+
+def _pad_memory(imgs: list, skip: int, *, quick: bool, growth_sets: int | None) -> dict[str, Any]:
+    """``memory.pad_mb_*`` and ``growth_mb_20mm`` from subprocesses fed by an on-disk frame cache."""
+    if growth_sets is None:
+        growth_sets = int(os.environ.get("BODYPAD_BENCH_GROWTH_SETS", "1500"))
+    n = len(imgs)
+    warm = n // 2 if quick else min(max(skip + 100, 300), n)
+    sets = n + 10 if quick else max(growth_sets, warm + 100)
+    out: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory(prefix="bodypad-bench-") as tmp:
+        cache = write_frame_cache(imgs, Path(tmp) / "frames.npy")
+        r20 = pad_memory(cache, voxel_m=0.02, sets=sets, warm_sets=warm)
+        out.update({"pad_mb_20mm": r20["pad_mb"], "growth_mb_20mm": r20["growth_mb"], "growth_sets": r20["sets"],
+                    "growth_fps": r20["fps"], "baseline_anon_mb": r20["baseline_anon_mb"],
+                    "growth_trace_anon_mb": r20["trace_anon_mb"]})
+        if not quick:
+            r10 = pad_memory(cache, voxel_m=0.01, sets=warm + 100, warm_sets=warm)
+            out.update({"pad_mb_10mm": r10["pad_mb"], "growth_mb_10mm": r10["growth_mb"],
+                        "growth_sets_10mm": r10["sets"]})
     return out
 
 
