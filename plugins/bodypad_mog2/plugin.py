@@ -16,7 +16,14 @@ __all__ = ["bodypad_register_foreground", "Mog2Extractor"]
 
 
 class Mog2Extractor:
-    """OpenCV MOG2 for one camera (``cv2.createBackgroundSubtractorMOG2``).
+    """OpenCV MOG2 for one camera, as a grid of independent tiles (``cv2.createBackgroundSubtractorMOG2``).
+
+    MOG2 is a per-pixel model (no pixel's decision depends on its
+    neighbours), so one model per ``roi.tile_px`` square tile gives exactly
+    the masks of one whole-frame model, at the same cost, and lets the
+    segmenter run (and teach) only the tiles it needs: the region of interest
+    around the player, one band of tiles per frame for the slow update
+    (:meth:`apply_region`, :meth:`background_region`).
 
     OpenCV's own shadow labelling is off: the segmenter's shadow test (the
     paper's, thresholds in ``SegmentConfig.shadow``) handles every extractor alike.
@@ -25,27 +32,107 @@ class Mog2Extractor:
     def __init__(self, camera: Camera | None, config: SegmentConfig) -> None:
         self.camera = camera
         self.config = config
-        self._model = self._make()
+        self.tile = int(config.roi.tile_px)
+        self._size: tuple[int, int] | None = None    # (w, h) of the frames, set by the first apply
+        self._models: list[list[cv2.BackgroundSubtractorMOG2]] = []
+        self._bg: np.ndarray | None = None           # background image, refreshed per tile
+        self._bg_ok: np.ndarray | None = None        # (rows, cols) bool: tile's background read
 
     def _make(self) -> cv2.BackgroundSubtractorMOG2:
         m = cv2.createBackgroundSubtractorMOG2(history=self.config.history, varThreshold=self.config.var_threshold,
                                                detectShadows=False)
+        m.setNMixtures(int(self.config.mixtures))
         return m
 
+    def _ensure(self, w: int, h: int) -> None:
+        if self._size == (w, h):
+            return
+        t = self.tile
+        self._size = (w, h)
+        self._models = [[self._make() for _ in range(0, w, t)] for _ in range(0, h, t)]
+        self._bg = None
+        self._bg_ok = np.zeros((len(self._models), len(self._models[0])), bool)
+
+    def _tiles(self, x0: int, y0: int, x1: int, y1: int):
+        t = self.tile
+        if x0 % t or y0 % t:
+            raise ValueError(f"region origin ({x0}, {y0}) is not on the {t}-px tile grid")
+        w, h = self._size  # type: ignore[misc]
+        if (x1 % t and x1 != w) or (y1 % t and y1 != h) or not (0 <= x0 < x1 <= w and 0 <= y0 < y1 <= h):
+            raise ValueError(f"region ({x0}, {y0})–({x1}, {y1}) does not end on the tile grid of a {w}×{h} frame")
+        for r in range(y0 // t, (y1 + t - 1) // t):
+            for q in range(x0 // t, (x1 + t - 1) // t):
+                yield r, q, q * t - x0, r * t - y0
+
     def apply(self, image: np.ndarray, *, learning_rate: float) -> np.ndarray:
-        """(h, w, 3) uint8 → (h, w) uint8 0/255 foreground candidates."""
-        return self._model.apply(image, learningRate=float(learning_rate))
+        """(h, w, 3) uint8 → (h, w) uint8 0/255 foreground candidates (the whole frame)."""
+        h, w = image.shape[:2]
+        self._ensure(w, h)
+        return self.apply_region(image, 0, 0, learning_rate=learning_rate)
+
+    def apply_region(self, image: np.ndarray, x0: int, y0: int, *, learning_rate: float,
+                     tiles: np.ndarray | None = None) -> np.ndarray:
+        """Foreground of one tile-aligned region: ``image`` is the frame's crop whose top-left is (x0, y0).
+
+        ``x0``, ``y0`` must be multiples of :attr:`tile`, and the crop must end
+        on the grid or at the frame's edge. Only the region's tiles learn.
+        ``tiles``: optional (rows, cols) bool over the region's tiles; the others
+        are neither run nor taught (0 in the result).
+        :return: (h, w) uint8 0/255, the crop's size.
+        """
+        if self._size is None:
+            raise RuntimeError("Mog2Extractor.apply_region before the first whole-frame apply")
+        h, w = image.shape[:2]
+        t = self.tile
+        out = np.zeros((h, w), np.uint8) if tiles is not None else np.empty((h, w), np.uint8)
+        rate = float(learning_rate)
+        list(self._tiles(x0, y0, x0 + w, y0 + h))[:1]  # checks the region is on the grid
+        r0, q0 = y0 // t, x0 // t
+        rows, cols = -(-h // t), -(-w // t)
+        todo = np.argwhere(tiles[:rows, :cols]) if tiles is not None else np.ndindex(rows, cols)
+        models = self._models
+        for r, q in todo:
+            y, x = r * t, q * t
+            out[y:y + t, x:x + t] = models[r0 + r][q0 + q].apply(image[y:y + t, x:x + t], learningRate=rate)
+        if rate > 0:
+            if tiles is None:
+                self._bg_ok[r0:r0 + rows, q0:q0 + cols] = False  # type: ignore[index]
+            else:
+                self._bg_ok[r0:r0 + rows, q0:q0 + cols][tiles[:rows, :cols]] = False  # type: ignore[index]
+        return out
 
     def background(self) -> np.ndarray | None:
-        """(h, w, 3) uint8 the model's most probable background colours."""
-        try:
-            bg = self._model.getBackgroundImage()
-        except cv2.error:
+        """(h, w, 3) uint8 the model's most probable background colours (the whole frame)."""
+        if self._size is None:
             return None
-        return bg if bg is not None and bg.ndim == 3 else None
+        w, h = self._size
+        return self.background_region(0, 0, w, h)
+
+    def background_region(self, x0: int, y0: int, x1: int, y1: int) -> np.ndarray | None:
+        """The background of a tile-aligned region (a view into a buffer updated in place; copy to keep)."""
+        if self._size is None:
+            return None
+        w, h = self._size
+        if self._bg is None:
+            self._bg = np.zeros((h, w, 3), np.uint8)
+        t = self.tile
+        for r, q, _, _ in self._tiles(x0, y0, x1, y1):
+            if not self._bg_ok[r, q]:  # type: ignore[index]
+                try:
+                    bg = self._models[r][q].getBackgroundImage()
+                except cv2.error:
+                    return None
+                if bg is None or bg.ndim != 3:
+                    return None
+                self._bg[r * t:r * t + bg.shape[0], q * t:q * t + bg.shape[1]] = bg
+                self._bg_ok[r, q] = True  # type: ignore[index]
+        return self._bg[y0:y1, x0:x1]
 
     def reset(self) -> None:
-        self._model = self._make()
+        self._size = None
+        self._models = []
+        self._bg = None
+        self._bg_ok = None
 
 
 @bodypad.hookimpl

@@ -7,15 +7,21 @@ chromaticity at lower brightness), cleans up, merges regions into the player
 and drops distractors.
 
 Lifecycle of the background model: the first ``learn_frames`` frames (the
-empty scene) are learnt quickly; after that the model adapts slowly
-(``adapt_rate``), and only every ``update_every`` frames from a copy of the
-frame in which the player's surroundings are replaced by the background
-(a selective update: detection runs with learning off), so a player
-standing still is never absorbed.
-:meth:`Segmenter.freeze` stops learning altogether; :meth:`Segmenter.relearn`
-starts over (a game's "step out of view" moment). A sudden global lighting
-change is compensated by a per-channel gain measured on the background, and
-a view whose foreground still floods the frame relearns quickly.
+empty scene) are learnt quickly; after that detection runs with learning
+off, and the model adapts slowly (``adapt_rate``) from frames in which the
+player's surroundings are replaced by the background (a selective update),
+so a player standing still is never absorbed. :meth:`Segmenter.freeze`
+stops learning altogether; :meth:`Segmenter.relearn` starts over (a game's
+"step out of view" moment). A sudden global lighting change is compensated
+by a per-channel gain measured on the background, and a view whose
+foreground still floods the frame relearns quickly.
+
+Work only where needed (``SegmentConfig.roi``): with an extractor that can
+work on part of the frame (``mog2`` keeps one model per tile), every
+per-pixel step runs inside a region of interest around the player's last
+mask (or a box the caller gives, e.g. the projected hull), and the slow
+update teaches one band of tiles per frame. Inside the region the masks are
+those of the whole-frame path; the whole frame is used for (re-)acquisition.
 
 Large images are processed at a working size of at most
 ``max_work_pixels`` (times ``model_scale``) and the masks are upsampled back
@@ -27,6 +33,7 @@ Example
 >>> masks = seg.apply(images)                        # doctest: +SKIP
 >>> masks[0].shape, masks[0].dtype                   # doctest: +SKIP
 ((480, 640), dtype('bool'))
+>>> mask = seg.apply_one(2, image)                   # doctest: +SKIP  (one camera; thread-safe across cameras)
 """
 
 from __future__ import annotations
@@ -43,11 +50,15 @@ from bodypad.errors import BodypadInputError
 from bodypad.models.camera import Rig
 from bodypad.models.config.segment import SegmentConfig
 from bodypad.pipeline.segment_regions import image_scale, player_mask
+from bodypad.pipeline.segment_roi import Box, active_tiles, bounding_box, grow_box, near_inactive
 from bodypad.pipeline.segment_shadow import shadow_mask
 
-__all__ = ["ForegroundExtractor", "Segmenter", "work_size", "estimate_gain"]
+__all__ = ["ForegroundExtractor", "RegionExtractor", "Segmenter", "work_size", "estimate_gain"]
 
 log = logging.getLogger(__name__)
+
+#: The gain is measured on every GAIN_STEP-th pixel in each direction (it is one number per channel).
+GAIN_STEP = 16
 
 
 @runtime_checkable
@@ -75,7 +86,28 @@ class ForegroundExtractor(Protocol):
         ...
 
     # Optional: ``learns = False`` for extractors that ignore ``learning_rate`` (no selective
-    # update is attempted), and ``prime(images)`` for a background estimated from a clip.
+    # update is attempted), ``prime(images)`` for a background estimated from a clip, and the
+    # RegionExtractor methods below for the region-of-interest path.
+
+
+@runtime_checkable
+class RegionExtractor(Protocol):
+    """An extractor that can work on part of the frame (the region-of-interest path).
+
+    Its decision must be per pixel (a pixel's result depends only on that
+    pixel's history), so a region's result is the whole frame's, cropped.
+    Regions start on the ``tile`` grid and end on it or at the frame's edge.
+    """
+
+    tile: int
+
+    def apply_region(self, image: np.ndarray, x0: int, y0: int, *, learning_rate: float) -> np.ndarray:
+        """(h, w, 3) crop whose top-left is (x0, y0) → (h, w) uint8 0/255; only that region learns."""
+        ...
+
+    def background_region(self, x0: int, y0: int, x1: int, y1: int) -> np.ndarray | None:
+        """(y1 − y0, x1 − x0, 3) uint8 background of the region (may be a view: copy to keep)."""
+        ...
 
 
 def work_size(width: int, height: int, config: SegmentConfig) -> tuple[int, int]:
@@ -96,29 +128,37 @@ def estimate_gain(image: np.ndarray, background: np.ndarray, exclude: np.ndarray
     :param step: sample every ``step``-th pixel in each direction (speed).
     :return: (3,) float32 median ratio image / background, or None when too few usable pixels.
     """
-    i = image[::step, ::step].reshape(-1, 3).astype(np.float32)
-    b = background[::step, ::step].reshape(-1, 3).astype(np.float32)
-    ok = (b.min(axis=1) >= min_level) & (i.max(axis=1) < 250)
+    i = image[::step, ::step].reshape(-1, 3)
+    b = background[::step, ::step].reshape(-1, 3)
+    # uint8 channel-wise min / max (a reduction over the short axis is slow in numpy)
+    ok = (np.minimum(np.minimum(b[:, 0], b[:, 1]), b[:, 2]) >= min_level) & (
+        np.maximum(np.maximum(i[:, 0], i[:, 1]), i[:, 2]) < 250)
     if exclude is not None:
         ok &= ~exclude[::step, ::step].reshape(-1)
-    if ok.sum() < 50:
+    if np.count_nonzero(ok) < 50:
         return None
-    return np.median(i[ok] / b[ok], axis=0).astype(np.float32)
+    return np.median(i[ok].astype(np.float32) / b[ok].astype(np.float32), axis=0).astype(np.float32)
 
 
 @dataclass
 class _View:
-    """Per-camera state of the segmenter."""
+    """Per-camera state of the segmenter (nothing in it is shared with another camera)."""
 
     extractor: Any = None
     size: tuple[int, int] | None = None      # (w, h) of the images this view receives
     work: tuple[int, int] | None = None      # (w, h) it works at
     learned: int = 0                          # frames learnt since the last (re)start
     relight: int = 0                          # frames of fast relearning left
-    background: np.ndarray | None = None      # cached background estimate at the working size
-    background_age: int = 10 ** 9
+    background: np.ndarray | None = None      # background estimate at the working size
+    background_age: int = 10 ** 9             # frames since it was read whole (10**9: read it now)
     gain: np.ndarray = field(default_factory=lambda: np.ones(3, np.float32))
-    last: np.ndarray | None = None            # last player mask at the working size (uint8)
+    last: np.ndarray | None = None            # last player mask at the working size (uint8), None = none yet
+    box: Box | None = None                    # its bounding box (x0, y0, x1, y1), None = no player
+    frame: int = 0                            # frames this view has processed
+    since_full: int = 0                       # frames since the last whole-frame detection
+    taught: int = 0                           # band updates since the background was read whole
+    regional: bool = False                    # the extractor can work on part of the frame
+    stats: dict[str, int] = field(default_factory=lambda: {"roi": 0, "full": 0, "redo": 0})
 
 
 class Segmenter:
@@ -133,6 +173,11 @@ class Segmenter:
     registry:
         A :class:`bodypad.plugins.Registry`; default: a fresh one from the
         installed plugins. ``config.method`` picks its foreground factory.
+
+    Threads: :meth:`apply_one` keeps all its state per camera, so calls for
+    *different* cameras may run concurrently; calls for the same camera must
+    be in frame order, one at a time. :meth:`freeze`, :meth:`relearn` and
+    :meth:`prime` are not to be called while frames are being processed.
     """
 
     def __init__(self, rig: Rig, config: SegmentConfig | None = None, registry: Any = None) -> None:
@@ -148,6 +193,13 @@ class Segmenter:
         self._views = [_View() for _ in self.cameras]
         self._frozen = False
         self.frame = 0
+        self._stagger()
+
+    def _stagger(self) -> None:
+        # Cameras take their periodic whole-frame pass on different frames.
+        n, every = len(self._views), self.config.roi.full_every
+        for c, v in enumerate(self._views):
+            v.since_full = (c * every) // max(n, 1)
 
     # --- lifecycle ------------------------------------------------------------------------
 
@@ -169,7 +221,8 @@ class Segmenter:
             v.background = None
             v.background_age = 10 ** 9
             v.gain = np.ones(3, np.float32)
-            v.last = None
+            v.last, v.box = None, None
+        self._stagger()
 
     def prime(self, framesets: Iterable[Sequence[np.ndarray | None]]) -> int:
         """Give extractors that estimate their background from a clip (``clip_mode``) a sample of it.
@@ -193,6 +246,10 @@ class Segmenter:
                 self._views[c].background_age = 10 ** 9
         return n
 
+    def path_counts(self, c: int) -> dict[str, int]:
+        """How camera ``c``'s frames were detected: ``roi``, ``full`` (whole frame), ``redo`` (ROI, then whole)."""
+        return dict(self._views[c].stats)
+
     # --- per frame ------------------------------------------------------------------------
 
     def apply(self, images: Sequence[np.ndarray | None]) -> list[np.ndarray | None]:
@@ -206,9 +263,27 @@ class Segmenter:
         self._check_count(images)
         out: list[np.ndarray | None] = []
         for c, img in enumerate(images):
-            out.append(None if img is None else self._apply_one(c, img))
+            out.append(None if img is None else self.apply_one(c, img))
         self.frame += 1
         return out
+
+    def apply_one(self, c: int, image: np.ndarray, roi: tuple[float, float, float, float] | None = None) -> np.ndarray:
+        """One camera's image → its (H, W) bool player mask.
+
+        Safe to call concurrently for different cameras ``c`` (each camera's
+        state is its own); for one camera, call in frame order.
+
+        :param c: camera index in the rig.
+        :param image: (H, W, 3) uint8 BGR.
+        :param roi: optional (x0, y0, x1, y1) box in this image's pixels where
+            the player is expected (e.g. the previous hull projected into this
+            view); joined with the last mask's box. Without it the last mask's
+            box is used.
+        """
+        if not 0 <= c < len(self._views):
+            raise BodypadInputError("camera index out of range", field="c",
+                                    expected=f"0..{len(self._views) - 1}", got=str(c))
+        return self._apply_one(c, image, roi)
 
     def _check_count(self, images: Sequence[Any]) -> None:
         if len(images) != len(self.cameras):
@@ -227,7 +302,9 @@ class Segmenter:
             v.size = (w, h)
             v.work = work_size(w, h, self.config)
             v.extractor = self._factory(self.cameras[c], self.config)
-            v.learned, v.relight, v.background, v.last = 0, 0, None, None
+            v.regional = (isinstance(v.extractor, RegionExtractor) and getattr(v.extractor, "learns", True)
+                          and int(getattr(v.extractor, "tile", 0)) > 0)
+            v.learned, v.relight, v.background, v.last, v.box = 0, 0, None, None, None
             v.background_age = 10 ** 9
         if v.work != v.size:
             return cv2.resize(img, v.work, interpolation=cv2.INTER_AREA)
@@ -248,60 +325,185 @@ class Segmenter:
             return max(cfg.learn_rate, 1.0 / (v.learned + 1))
         return cfg.adapt_rate
 
-    def _apply_one(self, c: int, img: np.ndarray) -> np.ndarray:
+    # --- the steps ----------------------------------------------------------------------------
+
+    def _feed(self, v: _View, work: np.ndarray, box: Box) -> np.ndarray:
+        """Gain-corrected, pre-blurred crop ``box`` of the working image (neighbours read for the blur,
+        so the crop equals the same crop of the whole frame treated at once)."""
+        x0, y0, x1, y1 = box
+        k = self.config.blur_px
+        m = (k | 1) // 2 if k > 1 else 0
+        h, w = work.shape[:2]
+        ex0, ey0, ex1, ey1 = max(0, x0 - m), max(0, y0 - m), min(w, x1 + m), min(h, y1 + m)
+        crop = work[ey0:ey1, ex0:ex1]
+        if self.config.gain_compensation and np.any(np.abs(v.gain - 1.0) > self.config.gain_tolerance):
+            crop = cv2.transform(crop, np.diag(1.0 / v.gain.astype(np.float64)))
+        crop = self._blur(crop)
+        return crop[y0 - ey0:y0 - ey0 + (y1 - y0), x0 - ex0:x0 - ex0 + (x1 - x0)]
+
+    def _update_gain(self, v: _View, work: np.ndarray, scale: float) -> None:
+        if not (self.config.gain_compensation and v.relight == 0 and v.background is not None):
+            return
+        s = GAIN_STEP
+        exclude = None
+        if v.box is not None:
+            # Samples near the player are not background: drop the player's box, grown by protect_px.
+            x0, y0, x1, y1 = grow_box(v.box, self.config.protect_px * scale, v.work)  # type: ignore[arg-type]
+            gh, gw = (work.shape[0] + s - 1) // s, (work.shape[1] + s - 1) // s
+            exclude = np.zeros((gh, gw), bool)
+            exclude[(y0 + s - 1) // s:(y1 + s - 1) // s, (x0 + s - 1) // s:(x1 + s - 1) // s] = True
+        g = estimate_gain(work[::s, ::s], v.background[::s, ::s], exclude, step=1)
+        if g is not None:
+            v.gain = g
+
+    def _detect(self, c: int, v: _View, work: np.ndarray, box: Box, rate: float, scale: float, *,
+                whole: bool, tiles: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Candidates → shadow test → cleanup and merging inside ``box``: (player mask crop, feed crop)."""
+        cfg = self.config
+        x0, y0, x1, y1 = box
+        feed = self._feed(v, work, box)
+        if v.regional and not whole:
+            fg = v.extractor.apply_region(feed, x0, y0, learning_rate=rate, tiles=tiles)
+        else:
+            fg = v.extractor.apply(feed, learning_rate=rate)
+        if fg.dtype != np.uint8:
+            fg = fg.astype(np.uint8) * 255
+        elif not whole:
+            fg = fg.copy() if not fg.flags.writeable else fg
+        if whole and v.learned >= cfg.learn_frames and v.relight == 0 and not self._frozen \
+                and cv2.countNonZero(fg) > cfg.relight_fraction * fg.size:
+            log.info("camera %s: foreground floods the view; relearning for %d frames", self.cameras[c].name,
+                     cfg.relight_frames)
+            v.relight = cfg.relight_frames + 1  # counted down at the end of this frame
+            v.gain = np.ones(3, np.float32)
+            v.background_age = 10 ** 9
+        if cfg.shadow.enabled and v.background is not None:
+            sh = shadow_mask(feed, v.background[y0:y1, x0:x1], fg > 0, cfg.shadow)
+            fg[sh] = 0
+        return player_mask(fg, cfg.regions, scale), feed
+
+    def _teach_bands(self, v: _View, c: int, work: np.ndarray, rate: float, scale: float) -> None:
+        """Selective update, one band of tile rows per frame: every row learns every ``update_every``
+        frames, at ``adapt_rate × update_every``, with the player's surroundings replaced by the background."""
+        cfg = self.config
+        t = int(v.extractor.tile)
+        w, h = v.work  # type: ignore[misc]
+        every = cfg.update_every
+        slot = (v.frame + c) % every
+        rows = [r for r in range((h + t - 1) // t) if r % every == slot]
+        if not rows:
+            return
+        lr = min(1.0, rate * every)
+        protect = None
+        if v.box is not None:
+            protect = grow_box(v.box, cfg.protect_px * scale, v.work)  # type: ignore[arg-type]
+        refresh = v.taught % max(1, cfg.background_refresh // every) == 0
+        for r in rows:
+            y0, y1 = r * t, min(h, r * t + t)
+            teach = self._feed(v, work, (0, y0, w, y1))
+            if protect is not None and protect[1] < y1 and protect[3] > y0 and v.last is not None:
+                d = _disc(cfg.protect_px * scale)
+                m = d.shape[0] // 2
+                a0, a1 = max(0, y0 - m), min(h, y1 + m)
+                near = cv2.dilate(v.last[a0:a1], d)[y0 - a0:y0 - a0 + (y1 - y0)] > 0
+                if near.any():
+                    teach = teach.copy()
+                    teach[near] = v.background[y0:y1][near]  # type: ignore[index]
+            v.extractor.apply_region(teach, 0, y0, learning_rate=lr)
+            if refresh:
+                bg = v.extractor.background_region(0, y0, w, y1)
+                if bg is not None and v.background is not None:
+                    v.background[y0:y1] = bg
+        v.taught += 1
+
+    def _teach_whole(self, v: _View, c: int, work: np.ndarray, feed: np.ndarray, rate: float, scale: float) -> None:
+        """Selective update for extractors that only work on whole frames: every ``update_every`` frames."""
+        cfg = self.config
+        if v.frame % cfg.update_every != c % cfg.update_every:
+            return
+        teach = feed
+        if v.last is not None and v.box is not None:
+            protect = cv2.dilate(v.last, _disc(cfg.protect_px * scale)) > 0
+            teach = feed.copy()
+            teach[protect] = v.background[protect]  # type: ignore[index]
+        v.extractor.apply(teach, learning_rate=min(1.0, rate * cfg.update_every))
+        v.background_age = 10 ** 9
+
+    def _refresh_background(self, v: _View, learning: bool) -> None:
+        v.background_age += 1
+        if v.regional and not learning and v.background is not None:
+            return  # refreshed band by band as it is taught
+        if v.background is None or v.background_age >= (1 if learning else self.config.background_refresh):
+            bg = v.extractor.background()
+            if bg is not None:
+                v.background = np.array(bg, np.uint8, copy=True)
+                v.background_age = 0
+                v.taught = 0
+
+    def _apply_one(self, c: int, img: np.ndarray, hint: tuple[float, float, float, float] | None = None) -> np.ndarray:
         cfg = self.config
         v = self._views[c]
         work = self._to_work(c, img)
-        scale = image_scale(*v.work)  # type: ignore[misc]
+        w, h = v.work  # type: ignore[misc]
+        scale = image_scale(w, h)
         learning = v.learned < cfg.learn_frames or v.relight > 0
-        feed = work
-        protect = cv2.dilate(v.last, _disc(cfg.protect_px * scale)) > 0 if v.last is not None else None
-        if cfg.gain_compensation and v.relight == 0 and v.background is not None:
-            g = estimate_gain(work, v.background, protect)
-            if g is not None:
-                v.gain = g
-            if np.any(np.abs(v.gain - 1.0) > cfg.gain_tolerance):
-                feed = np.clip(work.astype(np.float32) / v.gain, 0, 255).astype(np.uint8)
-        feed = self._blur(feed)
         rate = self._rate(v)
         selective = (not learning and rate > 0 and v.background is not None and cfg.update_every > 1
                      and getattr(v.extractor, "learns", True))
-        fg = v.extractor.apply(feed, learning_rate=0.0 if selective else rate)
-        if selective and self.frame % cfg.update_every == c % cfg.update_every:
-            # Selective update: learn from this frame with the player's surroundings replaced by the
-            # background, so a player standing still (and their colour) never becomes background.
-            teach = feed
-            if protect is not None and protect.any():
-                teach = feed.copy()
-                teach[protect] = v.background[protect]
-            v.extractor.apply(teach, learning_rate=min(1.0, rate * cfg.update_every))
-            v.background_age = 10 ** 9
-        if fg.dtype != np.uint8:
-            fg = fg.astype(np.uint8) * 255
+        detect_rate = 0.0 if (selective or (not learning and rate == 0)) else rate
+        self._update_gain(v, work, scale)
+
+        # Where to look: the tiles near the player's last mask (and the hint), or the whole frame.
+        found = None
+        if v.regional and cfg.roi.enabled and detect_rate == 0.0 and v.since_full < cfg.roi.full_every:
+            hb = None
+            if hint is not None:
+                sx, sy = w / float(v.size[0]), h / float(v.size[1])  # type: ignore[index]
+                hb = (max(0, int(np.floor(hint[0] * sx))), max(0, int(np.floor(hint[1] * sy))),
+                      min(w, int(np.ceil(hint[2] * sx))), min(h, int(np.ceil(hint[3] * sy))))
+                hb = hb if hb[2] > hb[0] and hb[3] > hb[1] else None
+            found = active_tiles(v.last, v.box, hb, cfg.roi.pad_px * scale, int(v.extractor.tile), (w, h),
+                                 cfg.roi.max_frac)
+        whole_box: Box = (0, 0, w, h)
+        mask = None
+        box: Box | None = None
+        if found is not None:
+            box, tiles = found
+            mask, feed = self._detect(c, v, work, box, 0.0, scale, whole=False, tiles=tiles)
+            if not mask.any() or near_inactive(mask, box, tiles, int(v.extractor.tile), (w, h),
+                                               cfg.roi.edge_px * scale) \
+                    or cv2.countNonZero(mask) > cfg.relight_fraction * mask.size:
+                mask = None  # the player is lost, reaches a part not looked at, or the view floods
+                v.stats["redo"] += 1
+            else:
+                v.stats["roi"] += 1
+                v.since_full += 1
+        if mask is None:
+            box = whole_box
+            mask, feed = self._detect(c, v, work, box, detect_rate, scale, whole=True)
+            v.stats["full"] += 1
+            v.since_full = 0
+
+        # Learn slowly (from the frame with the player masked out), before this frame's mask replaces the last.
+        if selective and v.relight == 0:
+            if v.regional:
+                self._teach_bands(v, c, work, rate, scale)
+            else:
+                self._teach_whole(v, c, work, feed, rate, scale)
         v.learned += 1
         if v.relight > 0:
             v.relight -= 1
-        elif not learning and not self._frozen and cv2.countNonZero(fg) > cfg.relight_fraction * fg.size:
-            log.info("camera %s: foreground floods the view; relearning for %d frames",
-                     self.cameras[c].name, cfg.relight_frames)
-            v.relight = cfg.relight_frames
-            v.gain = np.ones(3, np.float32)
-            v.background_age = 10 ** 9
-        # Background estimate for the shadow test and the gain, refreshed now and then (it moves slowly).
-        v.background_age += 1
-        if v.background is None or v.background_age >= (1 if learning else cfg.background_refresh):
-            bg = v.extractor.background()
-            if bg is not None:
-                v.background = bg
-                v.background_age = 0
-        if cfg.shadow.enabled and v.background is not None:
-            sh = shadow_mask(feed, v.background, fg > 0, cfg.shadow)
-            fg[sh] = 0
-        mask = player_mask(fg, cfg.regions, scale)
-        v.last = mask
+        v.frame += 1
+        self._refresh_background(v, learning or v.relight > 0)
+
+        full = np.zeros((h, w), np.uint8)
+        x0, y0, x1, y1 = box  # type: ignore[misc]
+        full[y0:y1, x0:x1] = mask
+        v.last = full
+        v.box = bounding_box(mask, (x0, y0))
         if v.work != v.size:
-            mask = cv2.resize(mask, v.size, interpolation=cv2.INTER_LINEAR)  # type: ignore[arg-type]
-        return mask > 127
+            full = cv2.resize(full, v.size, interpolation=cv2.INTER_LINEAR)  # type: ignore[arg-type]
+        return full > 127
 
 
 def _disc(d: float) -> np.ndarray:

@@ -12,7 +12,7 @@ from pydantic import Field
 
 from bodypad.models.base import StrictModel
 
-__all__ = ["SegmentConfig", "ShadowConfig", "RegionConfig", "ClipBackgroundConfig"]
+__all__ = ["SegmentConfig", "ShadowConfig", "RegionConfig", "ClipBackgroundConfig", "RoiConfig"]
 
 
 class ShadowConfig(StrictModel):
@@ -92,6 +92,34 @@ class ClipBackgroundConfig(StrictModel):
                                          "than this (largest channel difference, grey levels).")
 
 
+class RoiConfig(StrictModel):
+    """Work only where the player is: a region of interest around the last mask (or a given box).
+
+    Used with extractors that can work on part of the frame (``mog2``: a grid
+    of per-tile models). Inside the region the masks are those of the
+    whole-frame path; the whole frame is used while learning, after a
+    lighting change, every ``full_every`` frames, when no player is known
+    and when the mask comes within ``edge_px`` of the region's border.
+    """
+
+    enabled: bool = Field(default=True, description="Use the region of interest (False: always the whole frame).")
+    tile_px: int = Field(default=32, ge=8, le=640,
+                         description="Side of the background model's square tiles, px of the working image; "
+                                     "regions are rounded out to whole tiles.")
+    pad_px: float = Field(default=24.0, ge=0,
+                          description="Tiles within this distance of the last mask (a square around each pixel) are worked on, px "
+                                      "(covers a frame's movement).")
+    edge_px: float = Field(default=8.0, ge=0,
+                           description="A mask closer than this to the region's border (not the image's) is "
+                                       "redone on the whole frame, px.")
+    full_every: int = Field(default=25, ge=1,
+                            description="Re-acquire on the whole frame at least every this many frames "
+                                        "(cameras staggered).")
+    max_frac: float = Field(default=0.6, gt=0, le=1,
+                            description="A region larger than this fraction of the frame is not worth it: "
+                                        "the whole frame is used.")
+
+
 class SegmentConfig(StrictModel):
     """Silhouettes: background subtraction, shadow removal, cleanup and region merging."""
 
@@ -108,12 +136,15 @@ class SegmentConfig(StrictModel):
                          description="Gaussian pre-blur kernel (odd, px; 0/1 = none) against sensor noise, "
                                      "so the per-pixel test can be tighter.")
     history: int = Field(default=500, ge=10, description="MOG2 history, frames.")
+    mixtures: int = Field(default=3, ge=1, le=8,
+                          description="MOG2 Gaussians per pixel (OpenCV's default is 5; 3 gave the same masks on "
+                                      "the synthetic world and costs about 20 % less).")
     var_threshold: float = Field(default=6.0, gt=0, description="MOG2 squared Mahalanobis distance threshold.")
     learn_rate: float = Field(default=0.02, ge=0, le=1,
                               description="Learning rate while the scene is empty (initial phase), per frame.")
     adapt_rate: float = Field(default=0.0005, ge=0, le=1,
                               description="Learning rate once a player is seen: slow, so a still player is not absorbed.")
-    update_every: int = Field(default=8, ge=1, le=100,
+    update_every: int = Field(default=32, ge=1, le=100,
                               description="After the learning phase, update the model every this many frames "
                                           "(at adapt_rate × this), from the frame with the player masked out; "
                                           "1 = plain MOG2 updating on every whole frame.")
@@ -127,7 +158,7 @@ class SegmentConfig(StrictModel):
                                                 "the background (a global lighting change then costs nothing).")
     gain_tolerance: float = Field(default=0.03, ge=0, le=1,
                                   description="Gains within this of 1 are left alone.")
-    background_refresh: int = Field(default=8, ge=1,
+    background_refresh: int = Field(default=64, ge=1,
                                     description="Re-read the background estimate (for shadows and gain) every this many frames.")
     relight_fraction: float = Field(default=0.5, gt=0, le=1,
                                     description="A view whose foreground covers more than this fraction of the frame "
@@ -137,6 +168,7 @@ class SegmentConfig(StrictModel):
     shadow: ShadowConfig = Field(default_factory=ShadowConfig)
     regions: RegionConfig = Field(default_factory=RegionConfig)
     clip: ClipBackgroundConfig = Field(default_factory=ClipBackgroundConfig)
+    roi: RoiConfig = Field(default_factory=RoiConfig)
     threads: int = Field(default=0, ge=0, le=64,
                          description="cv2 threads for this stage; 0 = leave OpenCV's setting alone.")
 
