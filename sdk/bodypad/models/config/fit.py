@@ -44,6 +44,10 @@ class FitConfig(StrictModel):
     arms_clear_deg: float = Field(default=50.0, gt=0, lt=180, description="The torso's width and depth are measured only in frames where both upper arms are raised at least this far from hanging, degrees.")
     torso_label_width: float = Field(default=0.85, gt=0.3, le=1.5, description="Torso voxels are those inside this fraction of the measured half-width, so that arms held against the torso keep their voxels.")
     torso_bottom_margin: float = Field(default=0.06, ge=0, le=0.2, description="Torso voxels extend this far below the pelvis (the hips), as a fraction of the stature.")
+    orientation_elongation: tuple[float, float] = Field(default=(1.0, 1.0), description="The torso's left-right line fit is trusted not at all when the projected upper slab's elongation (s.d. along / across the line) is at most the first value, fully from the second (linear in between), so a round cross-section does not turn the body.")
+    facing_tilt_deg: float = Field(default=15.0, gt=0, lt=90, description="Front/back vote: a spine tilted further than this from the vertical votes for the side it leans to (people bend forward), degrees.")
+    facing_decay: float = Field(default=0.95, ge=0, lt=1, description="Per-frame decay of the front/back votes.")
+    facing_flip_votes: float = Field(default=8.0, gt=0, description="When the decayed votes say 'backwards' by this much, left and right are swapped (the body is turned round).")
     orientation_smoothing: float = Field(default=0.5, ge=0, lt=1, description="Weight of the previous frame in the torso's left-right direction.")
     # --- shoulders (§5.4) ---
     shoulder_kmeans_weight: float = Field(default=0.0, ge=0, le=1, description="Weight of the k-means shoulder estimate against the rigid one from the torso frame.")

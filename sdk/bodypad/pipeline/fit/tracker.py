@@ -29,6 +29,8 @@ __all__ = ["Tracker"]
 log = logging.getLogger(__name__)
 
 NJ = len(JOINT_NAMES)
+_SWAP = [(J[n], J["right_" + n[5:]]) for n in JOINT_NAMES if n.startswith("left_")]
+_MIRROR = {"left_arm": "right_arm", "right_arm": "left_arm", "left_leg": "right_leg", "right_leg": "left_leg"}
 
 
 @dataclass
@@ -43,6 +45,7 @@ class _State:
     fresh: bool = True  # the first frame after (re-)initialisation
     dirs: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     disp: np.ndarray = field(default_factory=lambda: np.zeros((NJ, 3)))
+    facing: float = 0.0  # decaying sum of front/back votes (positive: the lateral's sign is right)
 
 
 class Tracker:
@@ -70,7 +73,7 @@ class Tracker:
         self._state: _State | None = None
         self._bad = 0
         self._frame = 0
-        self._stride = 1
+        self._stride = 1.0
 
     def reset(self) -> None:
         """Forget the player: the next hull initialises a new body model."""
@@ -109,12 +112,15 @@ class Tracker:
                 if st is not None:
                     self._state = st
         self._frame += 1
-        stride = max(1, -(-m // self.config.max_points))
-        self._stride = stride
-        sub = pts[::stride] if stride > 1 else pts
+        keep = self._subset(m)
+        self._stride = m / len(keep) if keep is not None else 1.0
+        sub = pts[keep] if keep is not None else pts
         joints, conf, sub_labels, ok = self._fit(sub, t)
-        # voxels are in grid order, so a skipped voxel takes the label of the kept one just before it
-        labels = sub_labels[np.arange(m) // stride] if stride > 1 else sub_labels
+        if keep is not None:
+            # voxels are in grid order, so a skipped voxel takes the label of the kept one just before it
+            labels = sub_labels[np.maximum(np.searchsorted(keep, np.arange(m), side="right") - 1, 0)]
+        else:
+            labels = sub_labels
         if not ok:
             self._bad += 1
             if self._bad >= self.config.lost_after_frames:
@@ -123,6 +129,18 @@ class Tracker:
             return FitResult(False, nan, conf, labels, "lost")
         self._bad = 0
         return FitResult(True, joints, conf, labels, "tracked")
+
+    def _subset(self, m: int) -> np.ndarray | None:
+        """Sorted indices of an even random subset of at most ``max_points`` of ``m`` voxels, or None (all).
+
+        Random rather than strided: voxels come in grid order, so every k-th voxel
+        would keep whole stripes of the grid and drop others.
+        """
+        n = self.config.max_points
+        if m <= n:
+            return None
+        rng = np.random.default_rng(self._frame)
+        return np.sort(rng.choice(m, n, replace=False))
 
     # ------------------------------------------------------------ init
     def _initialise(self, pts: np.ndarray, t: float) -> _State | None:
@@ -203,6 +221,11 @@ class Tracker:
                                  bin_m=self.grid.voxel_m, prev_lateral=st.lateral)
         lat = shape.lateral
         w = cfg.orientation_smoothing
+        # a round cross-section says little about the left-right direction: trust the line fit
+        # in proportion to how elongated the projected slab is (beyond the paper)
+        e0, e1 = cfg.orientation_elongation
+        trust = float(np.clip((shape.elongation - e0) / max(e1 - e0, 1e-6), 0.0, 1.0))
+        w = 1.0 - (1.0 - w) * trust
         lat = unit((1 - w) * lat + w * st.lateral)
         lat = unit(lat - (lat @ axis_down) * axis_down)
         # the torso is measured only while both arms are held away from it (a T-pose, arms to the side or up),
@@ -237,7 +260,7 @@ class Tracker:
         outer = free & (s_ax >= 0) & (s_ax <= 0.6 * md.torso_length.value) & (r2 <= r_out * r_out)
         km = lb.kmeans_roots(pts, outer, neck, axis_down, prev[sh_idx] if not st.fresh else rigid,
                              distance=md.shoulder_lateral.value, drop=md.shoulder_drop.value,
-                             min_voxels=max(2, cfg.kmeans_min_voxels // self._stride))
+                             min_voxels=max(2, int(cfg.kmeans_min_voxels / self._stride)))
         sh = rigid if km is None else (1 - cfg.shoulder_kmeans_weight) * rigid + cfg.shoulder_kmeans_weight * km
         if not st.fresh:
             sh, _ = lb.validate_roots(sh, prev[sh_idx], neck - prev[J_["neck"]],
@@ -251,6 +274,8 @@ class Tracker:
 
         if not st.fresh:
             self._constrain(joints, conf, prev, cs - prev_cs, t - st.t)
+            if self._facing_vote(joints, lat, st):
+                lat = -lat
         ok = fill >= cfg.min_torso_fill and nh > 0 and bool(np.all(np.isfinite(joints)))
         # carry
         st.disp = joints - prev
@@ -321,6 +346,33 @@ class Tracker:
             labels[sel[fit.upper_mask]] = up_i
             labels[sel[fit.lower_mask]] = lo_i
             st.dirs[name] = (unit(fit.mid - root), unit(fit.end - fit.mid))
+
+    def _facing_vote(self, joints: np.ndarray, lat: np.ndarray, st: _State) -> bool:
+        """Beyond the paper: tell front from back over time; True when the body was turned round.
+
+        The torso's line fit gives the left-right axis but not its sign, and
+        continuity keeps a wrong sign for good (a T-pose with the feet apart,
+        a fast turn through a round cross-section). Knees bend forward and the
+        trunk bends forward: a knee held off its hip–foot line, or a spine
+        tilted from the vertical, votes for the side it points to. When the
+        decaying sum of votes says "backwards", every left and right point
+        (and its tracked directions) swap sides and the lateral turns round.
+        """
+        cfg = self.config
+        fwd = np.cross(lat, [0.0, 0.0, 1.0])
+        vote = 0.0
+        spine = joints[J["neck"]] - joints[J["pelvis"]]
+        if np.hypot(spine[0], spine[1]) > np.sin(np.radians(cfg.facing_tilt_deg)) * np.linalg.norm(spine):
+            vote += float(np.sign(spine @ fwd))
+        st.facing = cfg.facing_decay * st.facing + vote
+        if st.facing > -cfg.facing_flip_votes:
+            return False
+        log.debug("front and back swapped (facing votes %.1f)", st.facing)
+        for a, b in _SWAP:
+            joints[[a, b]] = joints[[b, a]]
+        st.dirs = {_MIRROR.get(n, n): v for n, v in st.dirs.items()}
+        st.facing = 0.0
+        return True
 
     def _constrain(self, joints: np.ndarray, conf: np.ndarray, prev: np.ndarray, body_disp: np.ndarray,
                    dt: float) -> None:
