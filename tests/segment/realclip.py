@@ -86,6 +86,30 @@ def reference_body(camera: Camera, points: np.ndarray, size: tuple[int, int]) ->
     return body_mask(size, segs)
 
 
+def recording_masks(frames: list[list[np.ndarray]], rig: Rig, ids: list[int], *, step: int = 4,
+                    passes: int = 1) -> list[list[np.ndarray]]:
+    """Masks of frames ``ids`` as ``bodypad track`` makes them (no clean plate; see bodypad.pipeline.recording).
+
+    The background from every ``step``-th frame, re-estimated ``passes`` times
+    outside the player's hull; per frame, the masks made to agree with the
+    player's part of the hull.
+    """
+    from bodypad.camera import CameraGroup
+    from bodypad.io.rigfile import adapt_rig
+    from bodypad.models.config.carve import CarveConfig
+    from bodypad.models.config.segment import SegmentConfig
+    from bodypad.pipeline.carve import Carver, default_grid
+    from bodypad.pipeline.recording import RecordingSegmenter, RecordingStages, prime_from_clip
+
+    rig = adapt_rig(rig, [(f.shape[1], f.shape[0]) for f in frames[0]])
+    cams = CameraGroup.from_rig(rig)
+    carver = Carver(cams, default_grid(rig, CarveConfig()), CarveConfig())
+    seg = RecordingSegmenter(rig, SegmentConfig.for_recording())
+    prime_from_clip(seg, carver, cams, frames[::step], passes=passes)
+    stages = RecordingStages(carver, cams)
+    return [stages(seg.apply(frames[i]))[0] for i in ids]
+
+
 def score(masks_per_frame: list[list[np.ndarray]], rig: Rig, ref: np.ndarray, frames: list[int]) -> dict:
     """Joint-inside fraction and mask / reference-body area ratio over (frame, view) pairs."""
     cams = [Camera.from_spec(c) for c in rig.cameras]

@@ -18,6 +18,7 @@ def clip(pose2sim_demo):
 
 
 def test_reference_joints_fall_inside_clip_mode_masks(clip):
+    """The plain clip background alone (one view at a time): most joints inside, area near the body's on average."""
     rig, ref, frames = clip
     seg = Segmenter(rig, SegmentConfig.for_recording())
     assert seg.prime(frames[::2]) == 50
@@ -29,3 +30,14 @@ def test_reference_joints_fall_inside_clip_mode_masks(clip):
     assert s["joints_inside"] >= 0.9, s
     assert s["area_ratio_mean"] <= 2.5, s
 
+
+def test_track_masks_hold_the_joints_and_stay_within_2_5_bodies_in_every_frame(clip):
+    """Issue 4's real-clip criterion on the masks ``bodypad track`` carves: every frame-view within 2.5×."""
+    rig, ref, frames = clip
+    ids = list(range(0, 100, 3))
+    masks = rc.recording_masks(frames, rig, ids)
+    for ms, fs in zip(masks, (frames[i] for i in ids)):
+        assert [m.shape for m in ms] == [f.shape[:2] for f in fs]
+    s = rc.score(masks, rig, ref, ids)
+    assert s["joints_inside"] >= 0.9, s
+    assert s["area_ratio_max"] <= 2.5, s

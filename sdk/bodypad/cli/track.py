@@ -2,8 +2,11 @@
 
 Every frame is processed in order (lock-step). No clean background plate is
 needed: unless a config file says otherwise, silhouettes come from a
-background estimated from the clip itself (``segment.method = "clip_mode"``),
-and the fitter initialises from whatever stance the player starts in.
+background estimated from the clip itself (``SegmentConfig.for_recording()``),
+re-estimated once outside the player's hull; per frame only the player's
+part of the hull is kept and the masks are made to agree with it
+(:mod:`bodypad.pipeline.recording`); the fitter initialises from whatever
+upright stance the player starts in. See docs/tracking-recordings.md.
 """
 
 from __future__ import annotations
@@ -89,13 +92,16 @@ def track(calibration: Path, videos: list[Path], *, config: Any = None, grammar:
     Raises :class:`bodypad.SourceError` / :class:`bodypad.RigError` for bad inputs.
     """
     from bodypad.models.config import load_config
+    from bodypad.models.config.segment import SegmentConfig
     from bodypad.pipeline.interpret import make_interpreter
+    from bodypad.pipeline.recording import RecordingSegmenter, RecordingStages, prime_from_clip
     from bodypad.pipeline.run import Pipeline
+    from bodypad.pipeline.types import FrameResult
     from bodypad.plugins import make_plugin_manager
 
     cfg = load_config(config)
-    if config is None:
-        cfg = cfg.model_copy(update={"segment": cfg.segment.model_copy(update={"method": "clip_mode"})})
+    if config is None:  # no clean plate: background from the clip, no rim erosion (SegmentConfig.for_recording)
+        cfg = cfg.model_copy(update={"segment": SegmentConfig.for_recording()})
     reg = registry if registry is not None else make_plugin_manager()
     query = [("calibration", str(calibration))] + [("video", str(v)) for v in videos]
     if offsets:
@@ -105,19 +111,27 @@ def track(calibration: Path, videos: list[Path], *, config: Any = None, grammar:
     with open_backend(uri, rig=None, config=cfg) as backend:
         interp = make_interpreter(config=cfg, registry=reg, grammar=grammar)
         pipe = Pipeline(backend.rig, cfg, reg, interpreter=interp)
+        pipe.segmenter = RecordingSegmenter(backend.rig, cfg.segment, reg)
         if cfg.segment.method == "clip_mode":  # background from frames spread over the whole clip
             with open_backend(uri, rig=None, config=cfg) as sampler:
                 n = int(getattr(sampler, "n_frames", 0) or cfg.segment.clip.frames)
                 step = max(1, n // cfg.segment.clip.frames)
-                used = pipe.segmenter.prime(fs.images for fs in sampler if fs.index % step == 0)
-                log.info("clip background from %d frame sets (every %d)", used, step)
+                sample = [list(fs.images) for fs in sampler if fs.index % step == 0]
+            info = prime_from_clip(pipe.segmenter, pipe.carver, pipe.cameras, sample, passes=1)
+            del sample
+            log.info("clip background from %d frame sets (every %d), %d pass(es) outside the player's hull",
+                     info["frames"], step, info["passes"])
+        stages = RecordingStages(pipe.carver, pipe.cameras)
         n_frames = int(getattr(backend, "n_frames", 0) or 0)
         at = overlay_frame if overlay_frame is not None else n_frames // 2
         for fs in backend:
-            res = pipe.process(fs)
+            masks, body = stages(pipe.segmenter.apply(list(fs.images)))
+            fit = pipe.tracker.update(body, fs.t)
+            pose, events = interp.update(fit, fs.t, fs.index)
             if overlay is not None and fs.index == at:
+                res = FrameResult(index=fs.index, t=fs.t, arrival=fs.arrival, masks=masks, hull=body, fit=fit)
                 save_overlay(overlay, fs.images, res, pipe.cameras)
-            yield frame_record(fs.index, fs.t, res.fit, res.pose, res.events)
+            yield frame_record(fs.index, fs.t, fit, pose, events)
 
 
 def save_overlay(path: Path, images: Any, result: Any, cameras: Any, *, width: int = 1600) -> Path:

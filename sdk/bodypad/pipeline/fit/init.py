@@ -3,9 +3,12 @@
 The paper initialises from a T-pose: stature = height of the voxel bounding
 box, head = centroid of the top slab, neck and pelvis from slabs at fixed
 fractions of the stature. Beyond the paper, any upright stance with the
-head on top (arms down, at the sides, a T, walking) is accepted, so a
-player who never makes a T-pose is still picked up, and the same routine
-re-initialises the track after it was lost.
+head on top of the trunk (arms down, at the sides, a T, raised for balance,
+standing on one leg, walking) is accepted, so a player who never makes a
+T-pose is still picked up, and the same routine re-initialises the track
+after it was lost: the head is the top of the column above the trunk
+(:func:`_find_head`), not the top of the bounding box, and the stature is
+measured from the floor to that head top.
 """
 
 from __future__ import annotations
@@ -44,8 +47,12 @@ def initial_guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None = 
     upright stance at all and gives None.
     """
     z = pts[:, 2]
-    zmin, zmax = float(z.min()), float(z.max())
-    height = zmax - zmin
+    zmin = float(z.min())
+    found = _find_head(pts, z, zmin, config)
+    if found is None:
+        return None
+    top_z, top = found
+    height = top_z - zmin
     if not (config.min_stature_m <= height <= config.max_stature_m):
         return None
     L = height
@@ -55,7 +62,7 @@ def initial_guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None = 
         elif stature_tolerance < 0.1:
             return None
     r_head = L / 16
-    top = z >= zmax - 2 * r_head
+    top = top & (z >= top_z - 2 * r_head)
     head, n = centroid(pts, top)
     if head is None or n < 5:
         return None
@@ -85,6 +92,39 @@ def initial_guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None = 
     if pel_c is not None:
         pelvis = 0.5 * (pelvis + np.array([pel_c[0], pel_c[1], pelvis[2]]))
     return InitGuess(stature=L, floor_z=zmin, head=head, torso_centre=cs, neck=neck, pelvis=pelvis)
+
+
+def _find_head(pts: np.ndarray, z: np.ndarray, zmin: float, config: FitConfig,
+               *, radius: float = 0.13, iterations: int = 4) -> tuple[float, np.ndarray] | None:
+    """The top of the head and the voxels of the column above the trunk: ``(top_z, column mask)``, or None.
+
+    The head is the top of the body's own vertical line, not of the whole
+    hull: an arm raised above the head, or held out at head height, must not
+    be taken for it. The line starts at the median (x, y) of the trunk band
+    (half to three quarters of the bounding box's height, where arms are
+    thin beside the trunk) and is re-centred ``iterations`` times on the
+    top cap of the column of ``radius`` metres around it (the head and neck
+    are on it; a raised arm starts at the shoulder, further out).
+    """
+    zmax = float(z.max())
+    box = zmax - zmin
+    if box < config.min_stature_m:
+        return None
+    band = (z >= zmin + 0.45 * box) & (z <= zmin + 0.75 * box)
+    if band.sum() < 20:
+        return None
+    c = np.median(pts[band, :2], axis=0)
+    col = np.zeros(len(pts), bool)
+    top_z = zmax
+    for _ in range(iterations):
+        col = np.linalg.norm(pts[:, :2] - c, axis=1) <= radius
+        if col.sum() < 20:
+            return None
+        top_z = float(z[col].max())
+        r_head = (top_z - zmin) / 16
+        cap = col & (z >= top_z - 2 * r_head)
+        c = pts[cap, :2].mean(axis=0)
+    return top_z, col
 
 
 def facing_from_feet(pts: np.ndarray, floor_z: float, lateral: np.ndarray, pelvis: np.ndarray,
