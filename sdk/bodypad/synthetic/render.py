@@ -30,6 +30,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
+from typing import Sequence
 
 import cv2
 import numpy as np
@@ -182,16 +183,22 @@ class Renderer:
         self._noise_pos = np.clip(noise, 0, 255).astype(np.uint8)
         self._noise_neg = np.clip(-noise, 0, 255).astype(np.uint8)
 
-    def render(self, *, player: ActorGeometry | None, bystander: ActorGeometry | None, gains: list[float],
-               rng: np.random.Generator, images: bool = True) -> RenderedFrame:
-        """Render every camera. ``gains`` (C,) illumination multipliers; ``images=False`` draws truth only."""
+    def render(self, *, player: ActorGeometry | None, bystander: "ActorGeometry | Sequence[ActorGeometry] | None",
+               gains: list[float], rng: np.random.Generator, images: bool = True) -> RenderedFrame:
+        """Render every camera. ``gains`` (C,) illumination multipliers; ``images=False`` draws truth only.
+
+        ``bystander``: other people (one geometry or several); they are drawn but
+        are not in the player's labels, and cast no shadow.
+        """
+        others = [] if bystander is None else [bystander] if isinstance(bystander, ActorGeometry) else list(bystander)
         ras = None
         if player is not None:
             ras = _shadow_raster(player, player.centres[:, :2].mean(axis=0))
         out_im: list[np.ndarray | None] = []
         out_lab: list[np.ndarray] = []
         out_sh: list[np.ndarray] = []
-        actors = [(g, p, np.linalg.inv(g.axes)) for g, p in ((player, True), (bystander, False)) if g is not None]
+        actors = [(g, p, np.linalg.inv(g.axes)) for g, p in ((player, True), *((o, False) for o in others))
+                  if g is not None]
         for c, cam in enumerate(self.cameras):
             w, h = cam.size
             g = float(gains[c])

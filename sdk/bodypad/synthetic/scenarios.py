@@ -15,12 +15,20 @@ Selected by ``World(scenario=(...))``, each entry ``"name"`` or ``"name:value"``
   the play volume (not in the player masks).
 - ``camera_dark[:k]`` — camera ``k`` (0-based, default 1) goes dark (lens
   covered: 4 % of the light) for 3 s from 65 % in.
+- ``intruder[:t]`` — from ``t`` seconds (default: 40 % in) a second person
+  walks *through the play volume* for 5 s, along a straight line 0.75 m from
+  the centre (on the side away from the exit), entering and leaving through
+  the volume's walls; not in the player masks. ``Truth`` events
+  ``intruder_entered`` / ``intruder_left`` mark the frames their body is
+  wholly inside the volume (they overlap the player's view, never the player).
 
 Every frame also has the slow illumination flicker: gain 1 + 0.055·sin(2πt /
 4.3 s + φ_seed). Events (in ``Truth.events``, on the frame where they happen):
 ``player_appeared``, ``player_disappeared``, ``player_entered_volume``,
 ``player_left_volume``, ``lighting_step``, ``bystander_entered``,
-``bystander_left``, ``camera_dark:<name>``, ``camera_restored:<name>``.
+``bystander_left``, ``intruder_appeared``, ``intruder_entered``,
+``intruder_left``, ``intruder_disappeared``, ``camera_dark:<name>``,
+``camera_restored:<name>``.
 """
 
 from __future__ import annotations
@@ -43,13 +51,19 @@ if TYPE_CHECKING:
 __all__ = ["Scenario", "parse_scenario", "SCENARIO_NAMES", "FLICKER_AMPLITUDE", "LIGHTING_STEP_FACTOR",
            "DARK_FACTOR"]
 
-SCENARIO_NAMES: tuple[str, ...] = ("empty_start", "leave_return", "lighting_step", "bystander", "camera_dark")
+SCENARIO_NAMES: tuple[str, ...] = ("empty_start", "leave_return", "lighting_step", "bystander", "camera_dark",
+                                   "intruder")
 FLICKER_AMPLITUDE = 0.055
 FLICKER_PERIOD_S = 4.3
 LIGHTING_STEP_FACTOR = 0.72
 DARK_FACTOR = 0.04
 DARK_S = 3.0
 BYSTANDER_S = 4.5
+INTRUDER_S = 5.0
+INTRUDER_OFFSET_M = 0.75
+"""The intruder's path passes this far from the centre of the play volume, metres."""
+INTRUDER_PATH_M = 3.4
+"""Length of the intruder's straight walk (it starts and ends outside the 2.2 m volume), metres."""
 
 
 @dataclass(frozen=True)
@@ -64,6 +78,8 @@ class Scenario:
     bystander_t: float | None = None
     camera_dark: bool = False
     dark_camera: int = 1
+    intruder: bool = False
+    intruder_t: float | None = None
 
     def compile(self, world: "World", *, present: np.ndarray, in_volume: np.ndarray) -> "ScenarioTrack":
         return ScenarioTrack(self, world, present, in_volume)
@@ -100,6 +116,9 @@ def parse_scenario(items: tuple[str, ...] | list[str] | str) -> Scenario:
         elif name == "bystander":
             kw["bystander"] = True
             kw["bystander_t"] = _num(name, raw) if raw else None
+        elif name == "intruder":
+            kw["intruder"] = True
+            kw["intruder_t"] = _num(name, raw) if raw else None
         elif name == "camera_dark":
             kw["camera_dark"] = True
             kw["dark_camera"] = int(_num(name, raw)) if raw else 1
@@ -150,6 +169,29 @@ class ScenarioTrack:
                 q = add_gait(q, 2 * math.pi * (t[i] - t0) / 1.05, 1.0)
                 self._by_joints[int(i)] = forward_kinematics(q, subj)
                 by_on[i] = True
+        self._in_joints: dict[int, np.ndarray] = {}
+        self._in_actor: Actor | None = None
+        in_on = np.zeros(F, bool)
+        in_inside = np.zeros(F, bool)
+        if sc.intruder:
+            subj = get_subject("broad_man" if world.subject.name != "broad_man" else "man")
+            self._in_actor = Actor(subj, colours={"top": (60, 130, 60), "bottom": (90, 60, 40), "hair": (30, 30, 30)})
+            t0 = sc.intruder_t if sc.intruder_t is not None else 0.4 * T
+            az = world.exit_direction + math.pi
+            mid = INTRUDER_OFFSET_M * np.array([math.cos(az), math.sin(az)])
+            along = np.array([-math.sin(az), math.cos(az)])
+            lo, hi = world.play_volume
+            radii = self._in_actor.radii()
+            for i in np.flatnonzero((t >= t0) & (t < t0 + INTRUDER_S)):
+                s = (t[i] - t0) / INTRUDER_S
+                q = key_pose_params("arms_down")
+                q[P["root_x"]], q[P["root_y"]] = mid + (s - 0.5) * INTRUDER_PATH_M * along
+                q[P["yaw"]] = math.atan2(along[1], along[0])
+                q = add_gait(q, 2 * math.pi * (t[i] - t0) / 1.05, 1.0)
+                j = forward_kinematics(q, subj)
+                self._in_joints[int(i)] = j
+                in_on[i] = True
+                in_inside[i] = bool(np.all(j[:, :2] - radii[:, None] >= lo[:2]) and np.all(j[:, :2] + radii[:, None] <= hi[:2]))
         ev: list[list[str]] = [[] for _ in range(F)]
 
         def edges(flags: np.ndarray, on: str, off: str, start_value: bool = False) -> None:
@@ -164,6 +206,8 @@ class ScenarioTrack:
         edges(present, "player_appeared", "player_disappeared")
         edges(in_volume, "player_entered_volume", "player_left_volume")
         edges(by_on, "bystander_entered", "bystander_left")
+        edges(in_on, "intruder_appeared", "intruder_disappeared")
+        edges(in_inside, "intruder_entered", "intruder_left")
         if sc.lighting_step:
             edges(stepped, "lighting_step", "lighting_step_end")
         for c in range(C):
@@ -184,3 +228,19 @@ class ScenarioTrack:
         if j is None or self._by_actor is None:
             return None
         return self._by_actor.geometry(j)
+
+    def others(self, i: int) -> list[ActorGeometry]:
+        """Everyone in the scene at frame ``i`` besides the player (bystander, intruder)."""
+        out = []
+        by = self.bystander_geometry(i)
+        if by is not None:
+            out.append(by)
+        j = self._in_joints.get(i)
+        if j is not None and self._in_actor is not None:
+            out.append(self._in_actor.geometry(j))
+        return out
+
+    def intruder_joints(self, i: int) -> np.ndarray | None:
+        """(15, 3) the intruder's true joints at frame ``i`` (None when not in the scene), metres, world."""
+        j = self._in_joints.get(i)
+        return None if j is None else j.copy()

@@ -96,7 +96,7 @@ class World:
     cameras: 2–8. size: (width, height) pixels. seed: noise, script variation, flicker phase.
     fps: camera rate. seconds: cut the world (empty start included) to this length.
     scenario: tuple of ``"empty_start[:s]"``, ``"leave_return"``, ``"lighting_step[:t]"``,
-        ``"bystander[:t]"``, ``"camera_dark[:k]"`` (see :mod:`bodypad.synthetic.scenarios`).
+        ``"bystander[:t]"``, ``"intruder[:t]"``, ``"camera_dark[:k]"`` (see :mod:`bodypad.synthetic.scenarios`).
     """
 
     def __init__(self, subject: str | Subject = "man", *, motion: str | list[Phase] | Path = "session",
@@ -221,6 +221,10 @@ class World:
         """(F, C) bool: which cameras are dark in each frame (cheap, no rendering)."""
         return np.array([self._scn.dark(i) for i in range(self.n_frames)], bool).reshape(self.n_frames, -1)
 
+    def intruder_joints(self, i: int) -> np.ndarray | None:
+        """(15, 3) true joints of the second person (scenario ``intruder``) at frame ``i``, or None when absent."""
+        return self._scn.intruder_joints(self._check(i))
+
     def truth_events(self) -> list[tuple[str, ...]]:
         """The scenario's events of every frame (cheap, no rendering)."""
         return [self._scn.events(i) for i in range(self.n_frames)]
@@ -242,9 +246,9 @@ class World:
         if self._cache is not None and self._cache[0] == i and (not images or self._cache[2]):
             return self._cache[1]
         player = self.actor.geometry(self._joints[i]) if self._present[i] else None
-        by = self._scn.bystander_geometry(i)
+        others = self._scn.others(i)
         rng = np.random.default_rng([self.seed, i, 1])
-        out = self.renderer.render(player=player, bystander=by, gains=self._scn.gains(i), rng=rng, images=images)
+        out = self.renderer.render(player=player, bystander=others, gains=self._scn.gains(i), rng=rng, images=images)
         self._cache = (i, out, images)
         return out
 
