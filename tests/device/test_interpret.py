@@ -115,3 +115,66 @@ def test_a_knee_raised_to_horizontal_with_some_toe_out_is_up_not_side():
     j[JOINT_INDEX["left_knee"]] = hip + np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
     assert abs(pose_angles(j).left_leg_abd - 11) < 2
     assert classify_pose(j).left_leg == "up"
+
+
+# --- command gating: the settle window (issue 11) --------------------------------------------
+
+
+def _commands(interp, script, *, fps=25.0, views=None):
+    """Feed ``script`` (figure kwargs or None = not tracked) → [(frame, name)]; ``views[i]`` cameras carving frame i."""
+    out = []
+    for i, kw in enumerate(script):
+        if views is not None:
+            interp.note_views(views[i], 4)
+        _, evs = interp.step(i, i / fps, None if kw is None else figure(**kw), tracked=kw is not None)
+        out += [(e.frame, e.name) for e in evs if e.type == "command"]
+    return out
+
+
+def _interp(**cfg):
+    from bodypad.pipeline.grammars import PatternGrammar, paper_grammar_spec
+    from bodypad.pipeline.interpret import Interpreter
+
+    c = InterpretConfig(**cfg)
+    return Interpreter(c, [PatternGrammar(paper_grammar_spec(), c)])
+
+
+def test_no_command_in_the_settle_window_after_tracking_is_acquired():
+    # a Y-pose from the very first tracked frame (a fit that starts wrong would look like this)
+    script = [None] * 5 + [Y] * 30
+    free = _commands(_interp(settle_s=0.0), script)
+    held = _commands(_interp(settle_s=0.4), script)
+    assert free == [(5 + 8, "yes")]  # hold 0.3 s = 7.5 frames at 25 fps
+    assert held == [(5 + 10 + 8, "yes")]  # the hold can start only once the 0.4 s settle is over
+
+
+def test_a_pose_shorter_than_settle_plus_hold_right_after_acquisition_fires_nothing():
+    script = [None] * 5 + [Y] * 12 + [{}] * 20
+    assert _commands(_interp(settle_s=0.4), script) == []
+    assert _commands(_interp(settle_s=0.0), script) != []
+
+
+def test_commands_are_held_after_a_camera_drops_out_or_comes_back():
+    script = [{}] * 20 + [Y] * 14 + [{}] * 10 + [BOW_KW] * 14 + [{}] * 5
+    steady = [4] * len(script)
+    assert [n for _, n in _commands(_interp(settle_s=0.4), script, views=steady)] == ["yes", "exit"]
+    # a camera goes away as the Y-pose begins and comes back as the bow begins: both holds restart late
+    changing = [4] * 20 + [3] * 24 + [4] * 19
+    got = _commands(_interp(settle_s=0.4), script, views=changing)
+    assert got == [], got  # 14 frames < settle (10) + hold (8) each time
+
+
+def test_the_pose_is_still_reported_while_commands_settle():
+    interp = _interp(settle_s=1.0)
+    poses = [interp.step(i, i / 25.0, figure(**Y))[0] for i in range(10)]
+    assert all(p == Y_POSE for p in poses)
+    assert interp.settling(9 / 25.0)
+
+
+def test_a_long_gap_forgets_the_old_pose_so_hysteresis_does_not_carry_over():
+    interp = _interp(settle_s=0.2)
+    interp.step(0, 0.0, figure(**Y))
+    assert interp.classifier.pose == Y_POSE
+    for i in range(1, 10):  # 0.36 s untracked
+        interp.step(i, i / 25.0, None, tracked=False)
+    assert interp.classifier.pose is None

@@ -39,6 +39,9 @@ class Run:
     truth_events: list[tuple[str, ...]]
     tracking: list[str]  # pad.state.tracking after each frame (sampled by an observer)
     camera_names: list[str]
+    pelvis: np.ndarray | None = None  # (F, 3) fitted pelvis after each frame (NaN when not tracked), metres
+    truth_pelvis: np.ndarray | None = None  # (F, 3) the player's true pelvis (NaN when absent)
+    other_pelvis: np.ndarray | None = None  # (F, 3) the intruder's true pelvis (NaN when not in the scene)
 
     def of(self, kind: str, *, name: str | None = None) -> list[Any]:
         return [e for e in self.events if e.type == kind and (name is None or getattr(e, "name", None) == name
@@ -64,18 +67,28 @@ class _Recorder:
 
     def __init__(self) -> None:
         self.tracking: list[str] = []
+        self.pelvis: list[np.ndarray] = []
 
     @bodypad.hookimpl
     def bodypad_on_frame(self, pad: Any, result: Any) -> None:
+        from bodypad.models.skeleton import JOINT_INDEX
+
         fit = result.fit
         self.tracking.append(str(getattr(fit, "state", "empty")) if fit is not None else "empty")
+        tracked = fit is not None and fit.tracked
+        self.pelvis.append(np.asarray(fit.joints)[JOINT_INDEX["pelvis"]] if tracked else np.full(3, np.nan))
 
 
 def play(world: Any, *, missing: tuple[int, int, int] | None = None, config: dict | None = None) -> Run:
     """Render ``world``, withhold camera ``c`` for frames ``[a, b)`` when ``missing=(c, a, b)``, run a pad."""
-    frames, present, in_volume, poses, tev = [], [], [], [], []
+    from bodypad.models.skeleton import JOINT_INDEX
+
+    frames, present, in_volume, poses, tev, tpel, opel = [], [], [], [], [], [], []
     for i in range(world.n_frames):
         images, truth = world.render(i)
+        tpel.append(truth.joints[JOINT_INDEX["pelvis"]])
+        other = world.intruder_joints(i)
+        opel.append(other[JOINT_INDEX["pelvis"]] if other is not None else np.full(3, np.nan))
         images = list(images)
         if missing is not None and missing[1] <= i < missing[2]:
             images[missing[0]] = None
@@ -99,7 +112,8 @@ def play(world: Any, *, missing: tuple[int, int, int] | None = None, config: dic
         assert pad.state.frames_processed == world.n_frames
     return Run(events=events, fps=world.fps, n_frames=world.n_frames, present=np.array(present),
                in_volume=np.array(in_volume), poses=poses, truth_events=tev, tracking=rec.tracking,
-               camera_names=list(world.rig.names))
+               camera_names=list(world.rig.names), pelvis=np.array(rec.pelvis), truth_pelvis=np.array(tpel),
+               other_pelvis=np.array(opel))
 
 
 def phases(*spec: tuple[str, float]) -> list[Any]:
@@ -130,6 +144,17 @@ def bystander_lighting_run() -> Run:
     world = World("woman", motion=phases(("arms_down", 1.0), ("arms_side", 2.0), ("arms_down", 8.0),
                                          ("ypose", 1.5), ("arms_down", 1.0)),
                   size=SIZE, seed=2, scenario=("empty_start:2", "bystander:3.5", "lighting_step:9"))
+    return play(world)
+
+
+@functools.lru_cache(maxsize=None)
+def intruder_run() -> Run:
+    """A player standing in the middle while a second person walks through the play volume, then a Y-pose."""
+    from bodypad.synthetic import World
+
+    world = World("man", motion=phases(("arms_down", 1.0), ("arms_side", 1.5), ("arms_down", 6.0),
+                                       ("ypose", 1.5), ("arms_down", 1.0)),
+                  size=SIZE, seed=3, scenario=("empty_start:2", "intruder:3.5"))
     return play(world)
 
 

@@ -70,8 +70,6 @@ def test_player_leaving_and_returning_gives_left_then_entered():
     assert not [e for e in run.events if e.type.startswith("player") and vanished + run.fps < e.frame < back]
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (issue 11 open): after re-entry the fit raises the arms the player "
-                                       "holds down, and 'yes' fires falsely (frames 385, 538 at 240x180, 30 mm voxels)")
 def test_no_false_commands_around_leaving_and_returning():
     run = leave_return_run()
     assert false_commands(run) == []
@@ -92,9 +90,6 @@ def test_command_fires_before_leaving():
     assert "yes" in [e.name for e in run.of("command") if e.frame < gone]
 
 
-@pytest.mark.xfail(strict=True, reason="after re-entry the fit holds the right arm up while the player's arms are "
-                                       "down, and the bow's forward torso is never classified: 'exit' does not fire "
-                                       "(fitting/classification at 240x180, 30 mm voxels)")
 def test_command_fires_after_the_player_returns():
     run = leave_return_run()
     back = [i for i in range(run.n_frames) if "player_entered_volume" in run.truth_events[i]][-1]
@@ -121,13 +116,12 @@ def test_camera_lost_and_connected_events_without_restart():
     assert len(run.tracking) == run.n_frames
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (issue 11 open): while camera 2 is away the 3-view hull is fatter "
-                                       "and the fit fires a false 'yes' (frame 538 at 240x180, 30 mm voxels)")
 def test_tracking_continues_on_the_remaining_views():
     run = leave_return_run()
     lost, back = _loss(run)
     assert tracked_fraction(run, lost, back) >= 0.8
-    assert not [e for e in run.of("command") if lost <= e.frame <= back]
+    # the bow held as the camera went may still fire "exit" (a true command); nothing false does
+    assert not [f for f in false_commands(run) if lost <= f[0] <= back]
 
 
 # --- row 7: a bystander at the edge ----------------------------------------------------------

@@ -28,7 +28,7 @@ from bodypad.models.config.interpret import InterpretConfig
 from bodypad.models.events import BaseEvent, PoseChangedEvent
 from bodypad.models.pose import Pose
 from bodypad.models.skeleton import JOINT_INDEX
-from bodypad.pipeline.grammars import CommandEngine, Grammar, Observation
+from bodypad.pipeline.grammars import EPS_S, CommandEngine, Grammar, Observation
 
 __all__ = [
     "PoseAngles", "pose_angles", "classify_pose", "classify_angles", "PoseClassifier",
@@ -246,6 +246,28 @@ class Interpreter:
         self.classifier = PoseClassifier(self.config)
         self.engine = CommandEngine(list(grammars), history_s=self.config.history_s)
         self._last: Pose | None = None
+        self._tracked_since: float | None = None  # time the current run of tracked frames began
+        self._untracked_since: float | None = None
+        self._views: int | None = None
+        self._views_changed = False
+        self._views_changed_t: float | None = None
+
+    def note_views(self, n_views: int, n_cameras: int) -> None:
+        """The pipeline's report of how many of ``n_cameras`` carved this frame's hull (before :meth:`update`).
+
+        A change (a camera dropped out or came back) changes the hull's shape:
+        commands are held for ``settle_s`` from the next frame.
+        """
+        if self._views is not None and n_views != self._views:
+            self._views_changed = True
+        self._views = int(n_views)
+
+    def settling(self, t: float) -> bool:
+        """True while commands are held: within ``settle_s`` of (re)acquisition or of a camera change."""
+        s = self.config.settle_s - EPS_S
+        if self._tracked_since is not None and t - self._tracked_since < s:
+            return True
+        return self._views_changed_t is not None and t - self._views_changed_t < s
 
     @property
     def grammars(self) -> list[Grammar]:
@@ -260,13 +282,29 @@ class Interpreter:
         """
         if not tracked:
             joints = None
+        if joints is None and pose is None:
+            if self._untracked_since is None:
+                self._untracked_since = t
+            elif t - self._untracked_since >= self.config.settle_s - EPS_S:
+                self.classifier.reset()  # a long gap: the next player starts without the old pose's bias
+            self._tracked_since = None
+        else:
+            self._untracked_since = None
+            if self._tracked_since is None:
+                self._tracked_since = t
+        if self._views_changed:
+            self._views_changed, self._views_changed_t = False, t
         if pose is None and joints is not None:
             pose = self.classifier.classify(joints)
         events: list[BaseEvent] = []
         if pose is not None and pose != self._last:
             events.append(PoseChangedEvent(t=t, frame=frame, pose=pose, previous=self._last))
             self._last = pose
-        obs = Observation(frame=frame, t=t, tracked=joints is not None, joints=joints, pose=pose)
+        if (joints is not None or pose is not None) and self.settling(t):
+            # the fit is settling: grammars see an untracked frame, so no hold can start (docs/troubleshooting.md)
+            obs = Observation(frame=frame, t=t, tracked=False, joints=None, pose=None)
+        else:
+            obs = Observation(frame=frame, t=t, tracked=joints is not None, joints=joints, pose=pose)
         events.extend(self.engine.step(obs))
         return pose, events
 
@@ -279,6 +317,8 @@ class Interpreter:
         self.classifier.reset()
         self.engine.reset()
         self._last = None
+        self._tracked_since = self._untracked_since = self._views_changed_t = None
+        self._views, self._views_changed = None, False
 
 
 def make_interpreter(*, config: Any = None, registry: Any = None, grammar: Any = None) -> Interpreter:

@@ -38,6 +38,7 @@ from bodypad.capture.backend import FrameSet
 from bodypad.models.camera import Rig
 from bodypad.models.config import PadConfig
 from bodypad.models.grid import VoxelGridSpec
+from bodypad.pipeline.select import track_player
 from bodypad.pipeline.types import FitResult, FrameResult
 
 __all__ = ["Pipeline", "Interpreter", "Segmented", "default_workers"]
@@ -158,7 +159,7 @@ class Pipeline:
         t1 = time.perf_counter()
         hull = self.carver.carve(masks)
         t2 = time.perf_counter()
-        fit = self.tracker.update(hull, t)
+        fit = track_player(self, hull, t)  # the player's voxels only (bodypad.pipeline.select)
         t3 = time.perf_counter()
         pose, events = (None, [])
         if self.interpreter is not None:

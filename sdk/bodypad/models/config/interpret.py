@@ -48,6 +48,11 @@ class InterpretConfig(StrictModel):
         default=0.0, ge=0, le=1,
         description="A hold survives the pattern being left (or the pose missing) for at most this long, seconds.",
     )
+    settle_s: float = Field(
+        default=0.2, ge=0, le=5,
+        description="After tracking is (re)acquired, and after a camera drops out or comes back, commands are held "
+                    "for this long (the fit settles on the new hull first), seconds; the pose is still reported.",
+    )
     grammar: str = Field(
         default="default",
         description="Grammar used when bodypad.open() is given none: a registered grammar name or a grammar file path.",
