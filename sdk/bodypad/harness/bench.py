@@ -135,9 +135,9 @@ def _through_pad(world: Any, frames: list, *, voxel_m: float, live: bool, rate_f
     lo, hi = world.play_volume
     cfg = {"carve": {"voxel_m": voxel_m, "bounds": [list(map(float, lo)), list(map(float, hi))]}}
     backend = MemoryBackend(world.rig, frames, fps=rate_fps, live=live, pace=live)
-    t_start = time.perf_counter()
     c_start = time.process_time()
     with bodypad.open(backend, config=cfg, plugins=[clock]) as pad:
+        t_start = time.perf_counter()  # the cap is for the run, not for building the tables
         while not pad.ended and time.perf_counter() - t_start < seconds_cap:
             pad.poll()
             time.sleep(0.002)
@@ -148,7 +148,7 @@ def _through_pad(world: Any, frames: list, *, voxel_m: float, live: bool, rate_f
 
 
 def e2e(world: Any, frames: list, *, voxel_m: float, skip: int, latency_frames: int = 100,
-        seconds_cap: float = 120.0) -> dict[str, float]:
+        seconds_cap: float = 600.0) -> dict[str, Any]:
     """The device as a game uses it: frame sets in through ``bodypad.open``, results out.
 
     ``fps``: sustained throughput, from a source that offers frame sets as
