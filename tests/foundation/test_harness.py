@@ -40,3 +40,11 @@ def test_bench_quick_writes_the_performance_keys(tmp_path):
     assert 0 < mem["pad_mb_20mm"] < mem["rss_mb_20mm"] and math.isfinite(mem["growth_mb_20mm"])
     assert mem["growth_sets"] > 0
     assert r["e2e_20mm"]["pipelined"] and r["e2e_20mm"]["cpu_ms_per_set"] > 0
+
+
+def test_pad_sim_runs_the_pad_on_a_sleeping_pipeline_every_set_lock_step():
+    import bodypad.pad
+    from bodypad.harness.pad_sim import simulate
+
+    fps, latency_ms, n = simulate(bodypad.pad, 2.0, 1.0, live=False, sets=20)
+    assert n == 20 and fps > 0 and latency_ms > 0
