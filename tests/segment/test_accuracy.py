@@ -63,3 +63,25 @@ def test_iou_recovers_after_the_lighting_step():
     assert any(d <= 50 and iou > 0.9 for d, iou in after)
     late = [iou for d, iou in after if d >= 50]
     assert late and float(np.mean(late)) > 0.9
+
+
+def test_a_player_standing_still_for_30_s_stays_segmented():
+    """Default adaptation (no adapt_rate=0 workaround): 750 frames of one held pose are not learnt as background."""
+    from bodypad.synthetic import World
+    from bodypad.synthetic.motion import Phase
+
+    world = World("man", motion=[Phase("arms_down", hold_s=31.0)], cameras=2, size=(320, 240), seconds=33.0,
+                  scenario=("empty_start:2",))
+    seg = Segmenter(world.rig, SegmentConfig())
+    present = world.truth_present()
+    first_in = int(np.argmax(present))
+    assert world.n_frames - first_in >= 750
+    ious = []
+    for i in range(world.n_frames):
+        if i in (first_in + 50, world.n_frames - 1):
+            images, truth = world.render(i)
+            ious.append(sm.iou_views(seg.apply(images), truth))
+        else:
+            seg.apply(world.frame(i))
+    assert ious[0] > 0.9
+    assert ious[-1] > 0.9 and ious[-1] > ious[0] - 0.03, ious

@@ -92,3 +92,32 @@ def test_stick_player_with_cleanup_keeps_thin_limbs():
     out = player_mask(m, RegionConfig(grow_px=0), 0.5)
     inter = np.count_nonzero((out > 0) & (m > 0))
     assert inter / np.count_nonzero(m) > 0.85
+
+
+def _holes_by_labelling(mask: np.ndarray, max_area: float) -> np.ndarray:
+    """Reference: label the background (4-connected); fill components under max_area not touching the border."""
+    import cv2
+
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(cv2.bitwise_not(mask), connectivity=4)
+    h, w = mask.shape
+    x, y, bw, bh = stats[:, 0], stats[:, 1], stats[:, 2], stats[:, 3]
+    fill = (stats[:, 4] < max_area) & ~((x == 0) | (y == 0) | (x + bw == w) | (y + bh == h))
+    fill[0] = False
+    out = mask.copy()
+    out[fill[labels]] = 255
+    return out
+
+
+def test_hole_filling_by_contours_equals_labelling_the_background():
+    import cv2
+
+    rng = np.random.default_rng(5)
+    filled = 0
+    for _ in range(60):
+        blobs = cv2.resize(rng.random((12, 12)).astype(np.float32), (90, 80), interpolation=cv2.INTER_CUBIC)
+        m = np.pad((blobs > 0.45).astype(np.uint8) * 255, 3)
+        for area in (10.0, 40.0, 150.0):
+            want = _holes_by_labelling(m, area)
+            filled += int(np.count_nonzero(want != m))
+            np.testing.assert_array_equal(fill_small_holes(m, area), want)
+    assert filled > 0                                        # the random blobs did have small holes

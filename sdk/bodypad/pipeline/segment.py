@@ -156,7 +156,6 @@ class _View:
     box: Box | None = None                    # its bounding box (x0, y0, x1, y1), None = no player
     frame: int = 0                            # frames this view has processed
     since_full: int = 0                       # frames since the last whole-frame detection
-    taught: int = 0                           # band updates since the background was read whole
     regional: bool = False                    # the extractor can work on part of the frame
     stats: dict[str, int] = field(default_factory=lambda: {"roi": 0, "full": 0, "redo": 0})
 
@@ -397,7 +396,6 @@ class Segmenter:
         protect = None
         if v.box is not None:
             protect = grow_box(v.box, cfg.protect_px * scale, v.work)  # type: ignore[arg-type]
-        refresh = v.taught % max(1, cfg.background_refresh // every) == 0
         for r in rows:
             y0, y1 = r * t, min(h, r * t + t)
             teach = self._feed(v, work, (0, y0, w, y1))
@@ -410,11 +408,9 @@ class Segmenter:
                     teach = teach.copy()
                     teach[near] = v.background[y0:y1][near]  # type: ignore[index]
             v.extractor.apply_region(teach, 0, y0, learning_rate=lr)
-            if refresh:
-                bg = v.extractor.background_region(0, y0, w, y1)
-                if bg is not None and v.background is not None:
-                    v.background[y0:y1] = bg
-        v.taught += 1
+            bg = v.extractor.background_region(0, y0, w, y1)   # the band's background moved a little
+            if bg is not None and v.background is not None:
+                v.background[y0:y1] = bg
 
     def _teach_whole(self, v: _View, c: int, work: np.ndarray, feed: np.ndarray, rate: float, scale: float) -> None:
         """Selective update for extractors that only work on whole frames: every ``update_every`` frames."""
@@ -438,7 +434,6 @@ class Segmenter:
             if bg is not None:
                 v.background = np.array(bg, np.uint8, copy=True)
                 v.background_age = 0
-                v.taught = 0
 
     def _apply_one(self, c: int, img: np.ndarray, hint: tuple[float, float, float, float] | None = None) -> np.ndarray:
         cfg = self.config

@@ -136,21 +136,26 @@ def fill_small_holes(mask: np.ndarray, max_area: float) -> np.ndarray:
 
 
 def _fill_holes_full(mask: np.ndarray, max_area: float) -> np.ndarray:
-    inv = cv2.bitwise_not(mask)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(inv, connectivity=4)
-    if n <= 1:
+    # Holes are the inner contours of the (8-connected) foreground, i.e. the 4-connected background
+    # components that do not reach the border; each small one's pixels are counted exactly by drawing
+    # it into its own box (findContours is ~10× cheaper than labelling the whole background).
+    contours, hierarchy = cv2.findContours(mask, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
+    if hierarchy is None:
         return mask
-    h, w = mask.shape
-    small = (stats[:, 4] < max_area)
-    x, y, bw, bh = stats[:, 0], stats[:, 1], stats[:, 2], stats[:, 3]
-    touches = (x == 0) | (y == 0) | (x + bw == w) | (y + bh == h)
-    fill = small & ~touches
-    fill[0] = False
-    if not fill.any():
-        return mask
-    out = mask.copy()
-    out[fill[labels]] = 255
-    return out
+    out = None
+    for cnt, (_, _, _, parent) in zip(contours, hierarchy[0]):
+        if parent < 0 or cv2.contourArea(cnt) > 2.0 * max_area + 4.0 * len(cnt) + 16.0:
+            continue  # an outer boundary, or a hole far too big (the polygon runs through the ring pixels)
+        x, y, w, h = cv2.boundingRect(cnt)
+        box = np.zeros((h, w), np.uint8)
+        cv2.drawContours(box, [cnt], -1, 255, thickness=-1, offset=(-x, -y))
+        src = mask[y:y + h, x:x + w]
+        hole = cv2.bitwise_and(box, cv2.bitwise_not(src))
+        if cv2.countNonZero(hole) < max_area:
+            if out is None:
+                out = mask.copy()
+            out[y:y + h, x:x + w] |= hole
+    return mask if out is None else out
 
 
 def player_mask(mask: np.ndarray, config: RegionConfig, scale: float = 1.0, *, cleaned: bool = False) -> np.ndarray:

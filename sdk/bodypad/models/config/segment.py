@@ -144,9 +144,10 @@ class SegmentConfig(StrictModel):
                               description="Learning rate while the scene is empty (initial phase), per frame.")
     adapt_rate: float = Field(default=0.0005, ge=0, le=1,
                               description="Learning rate once a player is seen: slow, so a still player is not absorbed.")
-    update_every: int = Field(default=32, ge=1, le=100,
-                              description="After the learning phase, update the model every this many frames "
-                                          "(at adapt_rate × this), from the frame with the player masked out; "
+    update_every: int = Field(default=8, ge=1, le=100,
+                              description="After the learning phase, each pixel's model is updated every this many "
+                                          "frames (at adapt_rate × this), from the frame with the player masked out "
+                                          "(tiled models: one band of tile rows per frame); "
                                           "1 = plain MOG2 updating on every whole frame.")
     protect_px: float = Field(default=15.0, ge=0,
                               description="Pixels within this distance of the last player mask are not learnt "
@@ -158,8 +159,10 @@ class SegmentConfig(StrictModel):
                                                 "the background (a global lighting change then costs nothing).")
     gain_tolerance: float = Field(default=0.03, ge=0, le=1,
                                   description="Gains within this of 1 are left alone.")
-    background_refresh: int = Field(default=64, ge=1,
-                                    description="Re-read the background estimate (for shadows and gain) every this many frames.")
+    background_refresh: int = Field(default=8, ge=1,
+                                    description="Re-read the background estimate (for shadows and gain) every this many "
+                                                "frames; with a tiled model each band is re-read when it is taught "
+                                                "(every update_every frames).")
     relight_fraction: float = Field(default=0.5, gt=0, le=1,
                                     description="A view whose foreground covers more than this fraction of the frame "
                                                 "is taken as a lighting change: its model relearns quickly.")
