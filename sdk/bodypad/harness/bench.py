@@ -37,6 +37,8 @@ from typing import Any
 import cv2
 import numpy as np
 
+from bodypad.capture.backend import Backend, FrameSet
+
 __all__ = ["run_bench", "format_table", "machine", "rss_mb", "render_frames", "e2e", "write_frame_cache",
            "pad_memory"]
 
@@ -117,6 +119,8 @@ class _FrameClock:
     def __init__(self) -> None:
         self.done: list[tuple[int, float, float, float]] = []  # (index, arrival, done, processing ms)
         self.lock = threading.Lock()
+        self.finished = threading.Condition(self.lock)
+        self.last = -1
 
     @hookimpl
     def bodypad_on_frame(self, result: Any) -> None:
@@ -124,17 +128,52 @@ class _FrameClock:
         ms = float(sum(result.timings_ms.values()))
         with self.lock:
             self.done.append((result.index, result.arrival, now, ms))
+            self.last = max(self.last, int(result.index))
+            self.finished.notify_all()
+
+
+class _WarmThenLive(Backend):
+    """A live source whose first ``warm`` sets wait for the pad (nothing dropped while the models learn and
+    the tracker starts: a slow first set must not cost the whole measurement), then paced at ``fps``."""
+
+    live = True
+
+    def __init__(self, rig: Any, frames: list, *, fps: float, warm: int, clock: _FrameClock) -> None:
+        self.rig, self.fps, self._frames, self._warm, self._clock = rig, float(fps), frames, warm, clock
+        self._i = 0
+        self._t0: float | None = None
+        self._closed = False
+
+    def read(self, timeout: float | None = None) -> FrameSet | None:
+        if self._closed or self._i >= len(self._frames):
+            return None
+        i = self._i
+        if i < self._warm:
+            with self._clock.finished:
+                self._clock.finished.wait_for(lambda: self._clock.last >= i - 1 or self._closed, timeout=600.0)
+        else:
+            if self._t0 is None:
+                self._t0 = time.perf_counter() - i / self.fps
+            delay = self._t0 + i / self.fps - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+        self._i += 1
+        return FrameSet(index=i, t=i / self.fps, images=tuple(self._frames[i]), arrival=time.perf_counter())
+
+    def close(self) -> None:
+        self._closed = True
 
 
 def _through_pad(world: Any, frames: list, *, voxel_m: float, live: bool, rate_fps: float,
-                 seconds_cap: float) -> tuple[list[tuple[int, float, float, float]], dict[str, Any]]:
+                 seconds_cap: float, warm: int = 0) -> tuple[list[tuple[int, float, float, float]], dict[str, Any]]:
     import bodypad
     from bodypad.capture.memory import MemoryBackend
 
     clock = _FrameClock()
     lo, hi = world.play_volume
     cfg = {"carve": {"voxel_m": voxel_m, "bounds": [list(map(float, lo)), list(map(float, hi))]}}
-    backend = MemoryBackend(world.rig, frames, fps=rate_fps, live=live, pace=live)
+    backend = (_WarmThenLive(world.rig, frames, fps=rate_fps, warm=warm, clock=clock) if live
+               else MemoryBackend(world.rig, frames, fps=rate_fps))
     c_start = time.process_time()
     with bodypad.open(backend, config=cfg, plugins=[clock]) as pad:
         t_start = time.perf_counter()  # the cap is for the run, not for building the tables
@@ -156,7 +195,8 @@ def e2e(world: Any, frames: list, *, voxel_m: float, skip: int, latency_frames: 
     counted set's results reached ``poll()``). ``ms_median``: processing time
     per set. ``latency_ms_median``: arrival → results available, from a live
     source paced at the camera rate (``world.fps``), stale sets dropped as
-    for real cameras. The first ``skip`` sets (the empty scene the background
+    for real cameras; its first ``skip`` sets wait for the pad (a slow
+    start-up set must not make the live part start late and drop it all). The first ``skip`` sets (the empty scene the background
     model learns from) are delivered but not counted.
     """
     all_done, info = _through_pad(world, frames, voxel_m=voxel_m, live=False, rate_fps=world.fps,
@@ -173,7 +213,7 @@ def e2e(world: Any, frames: list, *, voxel_m: float, skip: int, latency_frames: 
     if latency_frames <= 0:
         return out
     paced_all, _ = _through_pad(world, frames[: skip + latency_frames], voxel_m=voxel_m, live=True,
-                                rate_fps=world.fps, seconds_cap=seconds_cap)
+                                rate_fps=world.fps, seconds_cap=seconds_cap, warm=skip)
     paced = [d for d in paced_all if d[0] >= skip]
     if paced:
         lat = [(d[2] - d[1]) * 1e3 for d in paced]
