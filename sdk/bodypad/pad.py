@@ -242,8 +242,8 @@ class Pad:
             self._segmenter.join(timeout=5.0)
         self._worker.join(timeout=5.0)
         close = getattr(self.pipeline, "close", None)
-        if callable(close) and not self._worker.is_alive():
-            close()
+        if callable(close) and not self._worker.is_alive() and not self._segmenter.is_alive():
+            close()  # the pipeline's helper threads (a thread still busy keeps them until the pad is collected)
         self._state = replace(self._state, running=False)
 
     def __enter__(self) -> "Pad":
