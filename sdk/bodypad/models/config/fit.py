@@ -46,6 +46,7 @@ class FitConfig(StrictModel):
     torso_bottom_margin: float = Field(default=0.06, ge=0, le=0.2, description="Torso voxels extend this far below the pelvis (the hips), as a fraction of the stature.")
     orientation_elongation: tuple[float, float] = Field(default=(1.0, 1.0), description="The torso's left-right line fit is trusted not at all when the projected upper slab's elongation (s.d. along / across the line) is at most the first value, fully from the second (linear in between), so a round cross-section does not turn the body.")
     facing_tilt_deg: float = Field(default=15.0, gt=0, lt=90, description="Front/back vote: a spine tilted further than this from the vertical votes for the side it leans to (people bend forward), degrees.")
+    facing_head_ahead_m: float = Field(default=0.03, gt=0, description="Front/back vote: a head centre further than this off the spine's line (perpendicular to it) votes for the side it is on (the head sits ahead of the neck), metres.")
     facing_decay: float = Field(default=0.95, ge=0, lt=1, description="Per-frame decay of the front/back votes.")
     facing_flip_votes: float = Field(default=8.0, gt=0, description="When the decayed votes say 'backwards' by this much, left and right are swapped (the body is turned round).")
     orientation_smoothing: float = Field(default=0.5, ge=0, lt=1, description="Weight of the previous frame in the torso's left-right direction.")
@@ -56,8 +57,8 @@ class FitConfig(StrictModel):
     outer_cylinder_margin_m: float = Field(default=0.12, gt=0, description="The outer cylinder's radius exceeds the torso's by this, metres.")
     kmeans_min_voxels: int = Field(default=15, ge=1, description="Fewest voxels per arm cluster for the k-means step to count.")
     # --- limbs (§5.4) ---
-    limb_mode: Literal["tracked", "paper"] = Field(
-        default="tracked", description="Where the first sphere of each limb segment goes: along last frame's direction ('tracked') or the paper's fixed placement.")
+    limb_mode: Literal["tracked", "paper", "best"] = Field(
+        default="best", description="Where the first sphere of each limb segment goes: along last frame's direction ('tracked'), the paper's fixed placement, or both and more ('best': tracked, paper and towards the farthest voxel, the chain holding most of the limb's voxels kept).")
     sphere_margin: float = Field(default=1.3, gt=0.5, le=3, description="Tracked spheres' radius, in half segment lengths.")
     limb_retry_support: float = Field(default=0.6, ge=0, le=5, description="A tracked limb whose segments hold fewer voxels than this fraction of their cylinders' volume is searched again the paper's way on its side of the body.")
     end_from_extremity: bool = Field(default=False, description="Place hands and feet from the limb's extremity (fingertips, sole) less the hand length / ankle height, then the middle joint by two-bone IK (beyond the paper).")

@@ -166,6 +166,10 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
     """
     r_out = unit(out_dir)
     own = np.ones(len(pts), bool)
+    if mode == "best":
+        return _fit_limb_best(pts, root, r_out, L1=L1, L2=L2, R1=R1, R2=R2, offset=offset, prev_dirs=prev_dirs,
+                              sphere_margin=sphere_margin, refine_fraction=refine_fraction,
+                              refine_iterations=refine_iterations)
     first = mode == "paper" or prev_dirs is None
     if first:
         c1, rad1 = root + r_out * offset, L1
@@ -204,6 +208,60 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
             mid, end = two_bone(root, mid + d_lo * (tip - end_offset), mid, L1, L2)
     lower = pool & _seg_mask(pts, mid, end, 1.8 * R2)
     return LimbFit(mid, end, n_mid, n_end, upper, lower)
+
+
+def _fit_limb_best(pts: np.ndarray, root: np.ndarray, r_out: np.ndarray, *, L1: float, L2: float, R1: float,
+                   R2: float, offset: float, prev_dirs: tuple[np.ndarray, np.ndarray] | None, sphere_margin: float,
+                   refine_fraction: float, refine_iterations: int) -> LimbFit:
+    """Mode "best" of :func:`fit_limb` (beyond the paper): several hypotheses, the best-supported chain kept.
+
+    Upper segment: the paper's sphere, the tracked sphere (along last
+    frame's direction) and one towards the limb's farthest voxel from the
+    root (a straight limb). Lower segment, for each: the tracked sphere, the
+    paper's (continuing the upper segment) and one towards the limb's
+    farthest voxel from the middle joint (an arm flung out). Each chain is
+    scored by how many of the limb's voxels lie within its two cylinders
+    (radius 1.8 R); the tracked hypothesis wins ties. A tracked-only search
+    kept a forearm folded back onto the shoulder once it had folded.
+    """
+    own = np.ones(len(pts), bool)
+    ups = [(root + r_out * offset, L1, r_out)]
+    if prev_dirs is not None:
+        ups.insert(0, (root + prev_dirs[0] * (0.5 * L1), sphere_margin * 0.5 * L1, prev_dirs[0]))
+    if len(pts):
+        d = pts - root
+        far = pts[int(np.argmax(np.einsum("ij,ij->i", d, d)))]
+        fdir = unit(far - root, fallback=r_out)
+        ups.append((root + fdir * (0.5 * L1), sphere_margin * 0.5 * L1, fdir))
+    best, best_score = None, -1
+    r1s, r2s = (1.8 * R1) ** 2, (1.8 * R2) ** 2
+    for c1, rad1, fb1 in ups:
+        d_up, n_mid = _segment(pts, own, root, c1, rad1, L1, fb1, refine_r=refine_fraction * L1,
+                               refine_iterations=refine_iterations)
+        mid = root + d_up * L1
+        upper = segment_dist2(pts, root, mid) <= r1s
+        pool = ~upper
+        los = []
+        if prev_dirs is not None:
+            los.append((mid + prev_dirs[1] * (0.5 * L2), sphere_margin * 0.5 * L2, prev_dirs[1]))
+        los.append((mid + d_up * (0.5 * L2), sphere_margin * 0.5 * L2, d_up))
+        if pool.any():
+            d = pts[pool] - mid
+            dd = np.einsum("ij,ij->i", d, d)
+            dd[dd > (L2 + 2 * R1) ** 2] = -1.0  # beyond the hand's reach: another part
+            far = pts[pool][int(np.argmax(dd))]
+            fdir = unit(far - mid, fallback=d_up)
+            los.append((mid + fdir * (0.5 * L2), sphere_margin * 0.5 * L2, fdir))
+        for c2, rad2, fb2 in los:
+            d_lo, n_end = _segment(pts, pool, mid, c2, rad2, L2, fb2, refine_r=refine_fraction * L2,
+                                   refine_iterations=refine_iterations)
+            end = mid + d_lo * L2
+            lower = pool & (segment_dist2(pts, mid, end) <= r2s)
+            score = int(upper.sum() + lower.sum())
+            if score > best_score:
+                best, best_score = LimbFit(mid, end, n_mid, n_end, upper, lower), score
+    assert best is not None
+    return best
 
 
 def two_bone(root: np.ndarray, end: np.ndarray, hint_mid: np.ndarray, L1: float, L2: float) -> tuple[np.ndarray, np.ndarray]:

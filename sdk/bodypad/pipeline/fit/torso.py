@@ -73,9 +73,12 @@ def validate_head(head: np.ndarray, prev_head: np.ndarray, cs: np.ndarray, prev_
     """Spine-direction validation and relocation of the head (METHOD §5.2).
 
     V_s = C_h − C_s, V_sp the previous spine. If the head's displacement
-    runs against V_s (negative dot product, the paper's test) and the spine
-    got shorter by more than ``tolerance`` metres, the head sank into the
-    torso: relocate it along V̂_s. ``mode`` "keep_length" uses
+    runs against V_s (negative dot product, the paper's test) by more than
+    ``tolerance`` metres and the spine got shorter by more than that, the
+    head sank into the torso: relocate it along V̂_s. (Without the
+    tolerance on the displacement, the tracking cube's own slide up the
+    spine — or its jitter on a subsampled hull — shortened the spine under
+    a still head, and each relocation pushed the head up a little more.) ``mode`` "keep_length" uses
     d_rl = |V_sp|; "paper" uses the literal d_rl = d_s − d_c with
     d_s = V_sp·V̂_s and d_c = (V_s − V_sp)·V̂_s. Returns (head, relocated).
     """
@@ -84,7 +87,8 @@ def validate_head(head: np.ndarray, prev_head: np.ndarray, cs: np.ndarray, prev_
     disp = head - prev_head
     vhat = unit(vs)
     shorter = float(np.linalg.norm(vsp)) - float(np.linalg.norm(vs))
-    if float(np.dot(vs, disp)) >= 0 or shorter <= tolerance:
+    sank = -float(np.dot(vhat, disp))
+    if sank <= tolerance or shorter <= tolerance:
         return head, False
     if mode == "paper":
         ds = float(np.dot(vsp, vhat))

@@ -364,6 +364,11 @@ class Tracker:
         spine = joints[J["neck"]] - joints[J["pelvis"]]
         if np.hypot(spine[0], spine[1]) > np.sin(np.radians(cfg.facing_tilt_deg)) * np.linalg.norm(spine):
             vote += float(np.sign(spine @ fwd))
+        ahead = joints[J["head"]] - joints[J["neck"]]
+        sp = unit(spine)
+        ahead = float((ahead - (ahead @ sp) * sp) @ fwd)
+        if abs(ahead) > cfg.facing_head_ahead_m:
+            vote += float(np.sign(ahead))
         st.facing = cfg.facing_decay * st.facing + vote
         if st.facing > -cfg.facing_flip_votes:
             return False
