@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from bodypad.pipeline.fit.geometry import centroid, in_cylinder, in_sphere, kmeans2, line_fit_2d
+from bodypad.models.skeleton import JOINT_INDEX as J
 from bodypad.pipeline.fit.limbs import segment_dist2, two_bone, validate_roots
 
 
@@ -69,3 +70,22 @@ def test_root_validation_rejects_jumps_and_pushes_roots_apart() -> None:
     out, _ = validate_roots(np.array([[0.05, 0, 1.4], [-0.05, 0, 1.4]]), np.array([[0.05, 0, 1.4], [-0.05, 0, 1.4]]),
                             np.zeros(3), max_jump=0.08, min_separation=0.2)
     assert abs(np.linalg.norm(out[0] - out[1]) - 0.2) < 1e-9
+
+
+def test_best_limb_mode_unfolds_a_forearm_that_was_tracked_folded() -> None:
+    """A straight arm whose last-frame forearm direction points back at the shoulder (a fold)."""
+    from bodypad.pipeline.fit.limbs import fit_limb, segment_dist2
+
+    from .body import occupancy, skeleton
+
+    j = skeleton(left_arm=((-1, 0, 0.001), (-1, 0, 0.001)), right_arm=((1, 0, 0.001), (1, 0, 0.001)))
+    pts = occupancy(j).centres
+    sh, el, ha = j[J["left_shoulder"]], j[J["left_elbow"]], j[J["left_hand"]]
+    arm = pts[(segment_dist2(pts, sh, ha) <= 0.07 ** 2) & (pts[:, 0] < sh[0] - 0.03)]
+    L1, L2 = np.linalg.norm(el - sh), np.linalg.norm(ha - el)
+    out = np.array([-1.0, 0.0, 0.0])
+    folded = (out, np.array([0.8, 0.0, 0.6]))  # forearm turned back and up, as after a fold
+    kw = dict(L1=L1, L2=L2, R1=0.045, R2=0.035, offset=0.05, prev_dirs=folded)
+    best = fit_limb(arm, sh, out, mode="best", **kw)
+    assert np.linalg.norm(best.end - ha) < 0.05
+    assert np.linalg.norm(best.mid - el) < 0.05
