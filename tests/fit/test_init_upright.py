@@ -13,8 +13,8 @@ from .body import occupancy, skeleton
 UP = (0, 0, 1)
 
 
-def test_an_arm_raised_above_the_head_is_not_taken_for_the_head():
-    j = skeleton(left_arm=((-0.3, 0, 1), (-0.1, 0, 1)))       # left hand high above the head
+def test_arms_raised_above_the_head_are_not_taken_for_the_head():
+    j = skeleton(left_arm=((-0.5, 0, 1), (-0.3, 0, 1)), right_arm=((0.5, 0, 1), (0.3, 0, 1)))   # a Y, hands high
     hull = occupancy(j)
     assert hull.centres[:, 2].max() > j[J["head"], 2] + 0.3    # the box's top is the hand
     g = initial_guess(hull.centres, FitConfig())

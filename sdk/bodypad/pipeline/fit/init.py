@@ -23,6 +23,11 @@ from bodypad.pipeline.fit.model import BodyModel
 
 __all__ = ["InitGuess", "initial_guess", "facing_from_feet"]
 
+_HEAD_COLUMN_M = 0.13
+"""Radius of the column above the trunk in which the head is looked for, metres."""
+_MAX_RING_TO_HEAD = 1.5
+"""At the head's height, voxels 13–35 cm from it may be at most this many times the head's own (two arms)."""
+
 
 @dataclass
 class InitGuess:
@@ -45,13 +50,32 @@ def initial_guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None = 
     (a fraction); with a smaller tolerance (the tracker's periodic check)
     a box of another height (an arm raised above the head, a bow) is no
     upright stance at all and gives None.
+
+    The paper's test (head = top of the bounding box, a compact top slab)
+    comes first; only for a first initialisation (no ``model``) that it
+    rejects is the head looked for at the top of the trunk's column
+    (:func:`_find_head`: arms raised for balance or above the head), with a
+    free head at its height required. Re-initialisations and the tracker's
+    periodic check stay with the paper's stricter test.
     """
+    g = _guess(pts, config, model, stature_tolerance, column=False)
+    if g is None and model is None:
+        g = _guess(pts, config, model, stature_tolerance, column=True)
+    return g
+
+
+def _guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None, stature_tolerance: float, *,
+           column: bool) -> InitGuess | None:
+    """:func:`initial_guess` with the head at the top of the bounding box (the paper) or of the trunk's column."""
     z = pts[:, 2]
     zmin = float(z.min())
-    found = _find_head(pts, z, zmin, config)
-    if found is None:
-        return None
-    top_z, top = found
+    if column:
+        found = _find_head(pts, z, zmin, config)
+        if found is None:
+            return None
+        top_z, top = found
+    else:
+        top_z, top = float(z.max()), np.ones(len(pts), bool)
     height = top_z - zmin
     if not (config.min_stature_m <= height <= config.max_stature_m):
         return None
@@ -69,6 +93,12 @@ def initial_guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None = 
     spread = np.linalg.norm(pts[top, :2] - head[:2], axis=1)
     if float(np.percentile(spread, 95)) > config.init_head_spread_m:
         return None
+    if column:  # the head stands free at its height: around it (to 35 cm) only arms, not a mass (a flooded hull)
+        slab = z >= float(head[2]) - r_head
+        d_xy = np.linalg.norm(pts[:, :2] - head[:2], axis=1)
+        ring = int(np.count_nonzero(slab & (d_xy > _HEAD_COLUMN_M) & (d_xy <= 0.35)))
+        if ring > _MAX_RING_TO_HEAD * max(int(np.count_nonzero(slab & (d_xy <= _HEAD_COLUMN_M))), 1):
+            return None
     # The torso centre: the middle slab near the head's vertical line.
     near = np.linalg.norm(pts[:, :2] - head[:2], axis=1) <= 0.3
     mid = near & (z >= zmin + 0.5 * L) & (z <= zmin + 0.72 * L)
@@ -95,7 +125,7 @@ def initial_guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None = 
 
 
 def _find_head(pts: np.ndarray, z: np.ndarray, zmin: float, config: FitConfig,
-               *, radius: float = 0.13, iterations: int = 4) -> tuple[float, np.ndarray] | None:
+               *, radius: float = _HEAD_COLUMN_M, iterations: int = 4) -> tuple[float, np.ndarray] | None:
     """The top of the head and the voxels of the column above the trunk: ``(top_z, column mask)``, or None.
 
     The head is the top of the body's own vertical line, not of the whole
