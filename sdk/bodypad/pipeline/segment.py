@@ -57,8 +57,9 @@ __all__ = ["ForegroundExtractor", "RegionExtractor", "Segmenter", "work_size", "
 
 log = logging.getLogger(__name__)
 
-#: The gain is measured on every GAIN_STEP-th pixel in each direction (it is one number per channel).
-GAIN_STEP = 16
+#: The gain is measured on every GAIN_STEP-th pixel in each direction (one number per channel; 16 was too
+#: sparse: tests/reliability bystander scene lost tracking, 0.42 tracked).
+GAIN_STEP = 7
 
 
 @runtime_checkable
