@@ -58,7 +58,7 @@ class FitConfig(StrictModel):
     kmeans_min_voxels: int = Field(default=15, ge=1, description="Fewest voxels per arm cluster for the k-means step to count.")
     # --- limbs (§5.4) ---
     limb_mode: Literal["tracked", "paper", "best"] = Field(
-        default="best", description="Where the first sphere of each limb segment goes: along last frame's direction ('tracked'), the paper's fixed placement, or both and more ('best': tracked, paper and towards the farthest voxel, the chain holding most of the limb's voxels kept).")
+        default="tracked", description="Where the first sphere of each limb segment goes: along last frame's direction ('tracked'), the paper's fixed placement, or both and more ('best': tracked, paper and towards the farthest voxel, the chain holding most of the limb's voxels kept).")
     sphere_margin: float = Field(default=1.3, gt=0.5, le=3, description="Tracked spheres' radius, in half segment lengths.")
     limb_retry_support: float = Field(default=0.6, ge=0, le=5, description="A tracked limb whose segments hold fewer voxels than this fraction of their cylinders' volume is searched again the paper's way on its side of the body.")
     end_from_extremity: bool = Field(default=False, description="Place hands and feet from the limb's extremity (fingertips, sole) less the hand length / ankle height, then the middle joint by two-bone IK (beyond the paper).")
