@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from bodypad_demo.game import Rules
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -28,7 +29,7 @@ def test_demo_plays_a_whole_game_from_yes_to_exit(tmp_path: Path) -> None:
     # the pipeline read the scripted player's poses from the rendered images:
     assert s["started_on"] == "yes", s
     assert s["ended_on"] == "exit", s
-    assert s["rounds_played"] == 6 and s["rounds_matched"] >= 3, s
+    assert s["rounds_played"] == Rules().rounds and s["rounds_matched"] >= 3, s
     assert s["score"] > 0 and s["frames"] > 500
     assert s["commands"][0] in ("yes", "t-pose") and s["commands"][-1] == "exit"
     text = run.stdout

@@ -154,6 +154,15 @@ def run_demo(opts: DemoOptions, *, on_event: Callable[[str], None] | None = None
     elif opts.source is None:
         plan = plan_session(opts.rules, opts.seed)
         inner = _synthetic_backend(opts, plan)
+        if pipeline is None:
+            # The synthetic world renders its images on this machine's cores, beside the pad's
+            # two pipelined threads; a second segmentation thread then only contends for them
+            # (measured on 2 cores: the default session in 49.8 s with one, 57.8 s with two).
+            from functools import partial
+
+            from bodypad.pipeline.run import Pipeline
+
+            pipeline = partial(Pipeline, workers=1)
     else:
         inner = _open_uri(opts.source, registry, config)
     tap = ImageTap(inner, keep=8, realtime=realtime, max_ahead=32 if every_frame else None)

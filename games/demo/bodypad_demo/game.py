@@ -34,7 +34,7 @@ __all__ = ["Rules", "Round", "GameEvent", "Hud", "PoseSays", "schedule"]
 class Rules:
     """The game's knobs. Times in seconds, points as integers."""
 
-    rounds: int = 6
+    rounds: int = 5
     countdown_s: float = 2.0
     window_s: float = 3.2
     gap_s: float = 1.2

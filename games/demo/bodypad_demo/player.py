@@ -107,9 +107,9 @@ def plan_session(rules: Rules, seed: int, *, hold_s: float = 0.3, latency_s: flo
     yes_at = fires_at(add(KEY_POSE["yes"], 1.0, 0.7))
     add(NEUTRAL, 0.3, 0.5)
 
-    # about half the rounds go to plan; the others hold one mistake each (a second one
+    # about half the rounds go to plan (rounding down); the others hold one mistake each (a second one
     # in a long game), a late reaction and a round missed altogether
-    specials = ["wrong", "late", "miss", "wrong"][: max(0, min(4, len(rounds) // 2))]
+    specials = ["wrong", "late", "miss", "wrong"][: max(0, min(4, (len(rounds) + 1) // 2))]
     behaviour = ["prompt"] * len(rounds)
     slots = list(range(1, len(rounds)))
     rng.shuffle(slots)

@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--subject", default="man", choices=("woman", "man", "broad_man"),
                    help="the synthetic player (default man)")
     p.add_argument("--seed", type=int, default=0, help="seed of the game's rounds and the player's script (default 0)")
-    p.add_argument("--rounds", type=int, default=6, help="rounds in a game (default 6)")
+    p.add_argument("--rounds", type=int, default=None, help="rounds in a game (default: the game's own, 5)")
     p.add_argument("--source", default=None, metavar="URI",
                    help="play on this source instead of the synthetic world (a recording or live cameras)")
     p.add_argument("--config", type=Path, default=None, metavar="PAD.toml",
@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     from bodypad_demo.app import DemoOptions, format_summary, run_demo
     from bodypad_demo.game import Rules
 
-    if args.rounds < 1:
+    if args.rounds is not None and args.rounds < 1:
         raise BodypadInputError("a game needs at least one round", field="--rounds", expected=">= 1", got=str(args.rounds))
     if args.video is not None and args.video.suffix.lower() != ".mp4":
         raise BodypadInputError("the video is written as MP4", file=args.video, expected="a .mp4 path",
@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     opts = DemoOptions(config=config, subject=args.subject, seed=args.seed, source=args.source, video=args.video,
                        serve=args.serve, host=args.host, port=args.port, realtime=args.realtime,
                        linger_s=(10.0 if args.linger is None else args.linger) if args.serve else 0.0,
-                       rules=Rules(rounds=args.rounds))
+                       rules=Rules(rounds=args.rounds) if args.rounds is not None else Rules())
     try:
         result = run_demo(opts, on_event=lambda line: print(line, flush=True))
     except OSError as exc:  # e.g. the port for --serve is taken
