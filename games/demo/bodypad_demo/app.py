@@ -31,16 +31,17 @@ __all__ = ["DemoOptions", "DemoResult", "run_demo", "format_summary", "overlay_f
 
 log = logging.getLogger(__name__)
 
-PAD_CONFIG: dict[str, Any] = {"segment": {"adapt_rate": 0.0}}
-"""The pad configuration the game asks for (a :class:`bodypad.PadConfig` as a dict).
+PAD_CONFIG: dict[str, Any] = {}
+"""The pad configuration the game asks for (a :class:`bodypad.PadConfig` as a dict): the defaults.
 
-"Pose Says" keeps its player standing in one spot, holding poses, for a
-minute: a background model that keeps adapting slowly learns a still body
-into the background (measured on the scripted session: at the default
-``segment.adapt_rate`` the silhouettes' IoU fell from 0.94 to 0.5 within one
-frame at 10.8 s, ~220 frames after the player came in, and tracking was
-lost). So the game learns the empty scene at the start and then stops
-adapting; sudden lighting changes are still relearnt (``relight_*``).
+"Pose Says" keeps its player standing in one spot, holding poses. Until the
+segmenter stopped teaching the background under the player, the game had to
+switch adaptation off (``segment.adapt_rate = 0``): a still body was learnt
+into the background ~220 frames after it came in. The default now keeps a
+pose held for 31 s segmented (tests/segment/test_accuracy.py), and the
+scripted session plays the same game with the defaults as it did with the
+workaround (score 574, 4/5 rounds, the same 9 commands), so the game asks
+for nothing special.
 """
 
 
