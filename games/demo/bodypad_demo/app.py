@@ -31,17 +31,17 @@ __all__ = ["DemoOptions", "DemoResult", "run_demo", "format_summary", "overlay_f
 
 log = logging.getLogger(__name__)
 
-PAD_CONFIG: dict[str, Any] = {}
-"""The pad configuration the game asks for (a :class:`bodypad.PadConfig` as a dict): the defaults.
+PAD_CONFIG: dict[str, Any] = {"segment": {"adapt_rate": 0.0}}
+"""The pad configuration the game asks for (a :class:`bodypad.PadConfig` as a dict).
 
-"Pose Says" keeps its player standing in one spot, holding poses. Until the
-segmenter stopped teaching the background under the player, the game had to
-switch adaptation off (``segment.adapt_rate = 0``): a still body was learnt
-into the background ~220 frames after it came in. The default now keeps a
-pose held for 31 s segmented (tests/segment/test_accuracy.py), and the
-scripted session plays the same game with the defaults as it did with the
-workaround (score 574, 4/5 rounds, the same 9 commands), so the game asks
-for nothing special.
+"Pose Says" learns the empty scene at the start and then freezes the
+background model (``segment.adapt_rate = 0``; sudden lighting changes are
+still relearnt, ``relight_*``). It is no longer needed for correctness —
+the default adaptation keeps a pose held for 31 s segmented
+(tests/segment/test_accuracy.py), and the scripted session plays the same
+game either way (score 574, 4/5 rounds, the same 9 commands) — but the
+slow background teaching costs CPU that a game in a fixed room does not
+need: on 2 cores the default session took 45.6 s frozen and 56.8 s adapting.
 """
 
 
