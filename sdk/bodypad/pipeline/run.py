@@ -22,7 +22,6 @@ the skeleton.
 
 from __future__ import annotations
 
-import itertools
 import logging
 import os
 import threading
@@ -38,7 +37,7 @@ from bodypad.capture.backend import FrameSet
 from bodypad.models.camera import Rig
 from bodypad.models.config import PadConfig
 from bodypad.models.grid import VoxelGridSpec
-from bodypad.pipeline.select import track_player
+from bodypad.pipeline.select import PlayerSelector
 from bodypad.pipeline.types import FitResult, FrameResult
 
 __all__ = ["Pipeline", "Interpreter", "Segmented", "default_workers"]
@@ -103,6 +102,7 @@ class Pipeline:
         self.carver = Carver(self.cameras, self.grid, config.carve)
         self.tracker = Tracker(config.fit, self.grid)
         self.interpreter = interpreter
+        self.player_selector = PlayerSelector(self.grid, min_voxels=config.fit.min_voxels)
         self.workers = int(workers) if workers is not None else default_workers(len(rig.cameras))
         self._pool: ThreadPoolExecutor | None = None
         self._pool_lock = threading.Lock()
@@ -117,22 +117,17 @@ class Pipeline:
 
     def segment_images(self, images: Sequence[np.ndarray | None]) -> list[np.ndarray | None]:
         """Per camera an (H, W) bool mask (None where the image is None); the same as ``Segmenter.apply``."""
-        seg = self.segmenter
-        live = [c for c, im in enumerate(images) if im is not None]
-        if self.workers <= 1 or len(live) <= 1:
-            return seg.apply(list(images))
-        seg._check_count(images)
-        # Each camera's state is its own (its extractor, background, last mask); the frame counter is
-        # read-only during a set and advanced once after it, exactly as Segmenter.apply does.
-        one = getattr(seg, "apply_one", None) or seg._apply_one
-        out: list[np.ndarray | None] = [None] * len(images)
-        todo = iter(live)
+        return self.segmenter.apply(list(images), run=self._run_shared if self.workers > 1 else None)
+
+    def _run_shared(self, work_one, cameras: Sequence[int]) -> None:
+        """Call ``work_one(c)`` for every camera, shared between this thread and the helper threads."""
+        todo = iter(cameras)
 
         def work() -> None:
             for c in todo:  # next() on a shared iterator: each camera is taken by exactly one thread
-                out[c] = one(c, images[c])
+                work_one(c)
 
-        helpers = [self._executor().submit(work) for _ in range(min(self.workers, len(live)) - 1)]
+        helpers = [self._executor().submit(work) for _ in range(min(self.workers, len(cameras)) - 1)]
         try:
             work()
         finally:
@@ -140,8 +135,6 @@ class Pipeline:
         for e in errors:
             if e is not None:
                 raise e
-        seg.frame += 1
-        return out
 
     def finish(self, seg: Segmented) -> FrameResult:
         """The stages after segmentation for a segmented frame set; stage times in ``timings_ms``."""
@@ -159,7 +152,10 @@ class Pipeline:
         t1 = time.perf_counter()
         hull = self.carver.carve(masks)
         t2 = time.perf_counter()
-        fit = track_player(self, hull, t)  # the player's voxels only (bodypad.pipeline.select)
+        note = getattr(self.interpreter, "note_views", None)  # commands held while a camera is away
+        if note is not None:
+            note(int(hull.n_views), len(self.cameras))
+        fit = self.player_selector.track(self.tracker, hull, t)  # the player's voxels only
         t3 = time.perf_counter()
         pose, events = (None, [])
         if self.interpreter is not None:

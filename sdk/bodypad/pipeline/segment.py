@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Protocol, Sequence, runtime_checkable
+from typing import Any, Callable, Iterable, Protocol, Sequence, runtime_checkable
 
 import cv2
 import numpy as np
@@ -252,18 +252,30 @@ class Segmenter:
 
     # --- per frame ------------------------------------------------------------------------
 
-    def apply(self, images: Sequence[np.ndarray | None]) -> list[np.ndarray | None]:
+    def apply(self, images: Sequence[np.ndarray | None], *,
+              run: Callable[[Callable[[int], None], Sequence[int]], None] | None = None) -> list[np.ndarray | None]:
         """One frame set → masks.
 
         :param images: one (H, W, 3) uint8 BGR image per camera of the rig, or
             None for a camera that delivered nothing.
+        :param run: optional ``run(work_one, cameras)`` that calls ``work_one(c)``
+            once for each camera, e.g. on several threads (each camera's state
+            is its own, see :meth:`apply_one`); default: in turn on this thread.
         :return: per camera an (H, W) bool mask (True = player) at that image's
             size, or None where the image was None.
         """
         self._check_count(images)
-        out: list[np.ndarray | None] = []
-        for c, img in enumerate(images):
-            out.append(None if img is None else self.apply_one(c, img))
+        out: list[np.ndarray | None] = [None] * len(images)
+
+        def work_one(c: int) -> None:
+            out[c] = self.apply_one(c, images[c])
+
+        live = [c for c, img in enumerate(images) if img is not None]
+        if run is None:
+            for c in live:
+                work_one(c)
+        else:
+            run(work_one, live)
         self.frame += 1
         return out
 

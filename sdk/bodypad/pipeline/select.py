@@ -40,7 +40,7 @@ import numpy as np
 from bodypad.models.grid import VoxelGridSpec
 from bodypad.pipeline.types import FitResult, Hull
 
-__all__ = ["PlayerSelector", "Selection", "track_player", "EDGE_FRACTION", "PERSON_FRACTION", "AMBIGUOUS_M",
+__all__ = ["PlayerSelector", "Selection", "EDGE_FRACTION", "PERSON_FRACTION", "AMBIGUOUS_M",
            "MERGE_GROWTH", "FORGET_EMPTY_SETS"]
 
 EDGE_FRACTION = 0.02
@@ -199,19 +199,3 @@ class PlayerSelector:
 def _subset(hull: Hull, keep: np.ndarray) -> Hull:
     return Hull(indices=hull.indices[keep], centres=hull.centres[keep], views=hull.views[keep],
                 n_views=hull.n_views, voxel_m=hull.voxel_m)
-
-
-def track_player(pipeline, hull: Hull, t: float) -> FitResult:
-    """``pipeline.tracker.update(hull, t)`` through the pipeline's :class:`PlayerSelector` (made on first use).
-
-    Also tells ``pipeline.interpreter`` (when it has ``note_views``) how many
-    cameras carved this hull, so commands can be held while a camera is away.
-    """
-    sel = pipeline.__dict__.get("player_selector")
-    if sel is None:
-        sel = PlayerSelector(pipeline.grid, min_voxels=getattr(pipeline.config.fit, "min_voxels", 200))
-        pipeline.player_selector = sel
-    note = getattr(pipeline.interpreter, "note_views", None)
-    if note is not None:
-        note(int(hull.n_views), len(pipeline.cameras))
-    return sel.track(pipeline.tracker, hull, t)
