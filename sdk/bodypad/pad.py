@@ -184,7 +184,7 @@ class Pad:
         deadline = None if timeout is None else time.monotonic() + timeout
         with self._cond:
             while not self._events and not self._overflow:
-                if self._ended or self._closed or self._error is not None:
+                if self._ended or self._closed:  # a failure ends the pad too: its error is raised below
                     break
                 left = None if deadline is None else deadline - time.monotonic()
                 if left is not None and left <= 0:
@@ -264,6 +264,12 @@ class Pad:
             raise DeviceClosedError("this pad is closed; open a new one with bodypad.open()")
 
     def _raise_error(self) -> None:
+        # A failure on any thread winds the pipeline down (the end marker flows on to the
+        # processing thread), so the error is raised only once the pad has ended: every set
+        # before the failing one is finished and its events delivered first, and ``ended``
+        # is already true when the game sees the exception.
+        if not self._ended:
+            return
         err, self._error = self._error, None
         if err is not None:
             raise err
