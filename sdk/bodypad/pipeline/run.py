@@ -166,8 +166,9 @@ class Pipeline:
                            timings_ms={"carve": (t2 - t1) * 1e3, "fit": (t3 - t2) * 1e3, "interpret": (t4 - t3) * 1e3})
 
     def reset(self) -> None:
-        """Forget tracking state (e.g. after a long gap)."""
+        """Forget tracking state (e.g. after a long gap): the fit and which person is the player."""
         self.tracker.reset()
+        self.player_selector.reset()
 
     def close(self) -> None:
         """Stop the segmentation helper threads (idempotent; a later frame set starts them again)."""
