@@ -294,7 +294,8 @@ def format_summary(result: DemoResult) -> str:
         f"  started on : {started}",
         f"  ended on   : {ended}",
         f"  score      : {s['score']}  ({s['rounds_matched']}/{s['rounds_played']} rounds matched, "
-        f"{s['rounds_missed']} missed, {s['mistakes']} wrong poses, best streak {s['best_streak']})",
+        f"{s['rounds_missed']} missed, {s['mistakes']} wrong pose{'' if s['mistakes'] == 1 else 's'}, "
+        f"best streak {s['best_streak']})",
         f"  commands   : {len(s['commands'])} seen: {seen}",
         f"  frames     : {result.frames} in {result.wall_s:.1f} s ({result.fps:.1f} fps)",
     ]
