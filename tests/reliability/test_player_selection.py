@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from bodypad.models.grid import VoxelGridSpec
-from bodypad.pipeline.select import MERGE_GROWTH, PlayerSelector
+from bodypad.pipeline.select import MERGE_GROWTH, REACQUIRE_GROWTH, PlayerSelector
 from bodypad.pipeline.types import FitResult, Hull
 
 GRID = VoxelGridSpec(lo=(-1.1, -1.1, 0.0), hi=(1.1, 1.1, 2.3), voxel_m=0.05)  # 44 × 44 × 46
@@ -106,6 +106,25 @@ def test_a_player_hull_that_suddenly_grows_is_two_people_merged():
     assert fit.state == "ambiguous" and tr.resets == 1
     # apart again: the one nearest the centre is re-acquired
     assert sel.track(tr, hull(body(0.0, 0.0), body(0.0, 0.9)), 0.24).state == "tracked"
+
+
+def test_after_a_merge_the_player_is_reacquired_only_once_the_ghost_between_them_is_gone():
+    # scenario intruder: the two hulls come apart while a ghost volume still hangs on the player's; a body
+    # model initialised on that gets a limb from the ghost for the rest of the track
+    sel, tr = selector(), FakeTracker()
+    for k in range(5):
+        sel.track(tr, hull(body(0.0, 0.0)), k * 0.04)
+    alone = len(hull(body(0.0, 0.0)))
+    assert sel.track(tr, hull(body(0.0, 0.0), body(0.0, 0.3, half=0.2)), 0.2).state == "ambiguous"
+    ghost = body(0.2, 0.0, half=0.06)                          # still attached to the player's component
+    apart = hull(body(0.0, 0.0), ghost, body(0.0, 0.9))
+    player = len(hull(body(0.0, 0.0), ghost))
+    assert REACQUIRE_GROWTH * alone < player < MERGE_GROWTH * alone
+    seen = len(tr.seen)
+    assert sel.track(tr, apart, 0.24).state == "ambiguous" and tr.seen[seen:] == [0]
+    assert sel.track(tr, hull(body(0.0, 0.0), body(0.0, 0.9)), 0.28).state == "tracked"
+    # while tracked the wider band holds: the same ghost does not drop the player
+    assert sel.track(tr, apart, 0.32).state == "tracked"
 
 
 def test_a_fatter_hull_with_fewer_views_is_not_taken_for_a_merge():

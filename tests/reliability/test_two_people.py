@@ -59,9 +59,6 @@ def test_the_player_is_tracked_again_and_commands_work_after_the_other_person_le
     assert "yes" in [e.name for e in run.of("command") if e.frame > b]
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (segmentation, issue 11 open): as the second person walks out the "
-                                       "player standing still vanishes from the silhouettes for ~0.4 s (hull 0 voxels "
-                                       "at frames ~200-210, 240x180): player_left / player_entered while they stand")
 def test_the_player_standing_still_is_never_reported_left():
     run = intruder_run()
     a, b = _window(run)

@@ -41,6 +41,26 @@ def test_large_distractor_is_dropped_and_player_kept():
     assert out[200, 320] and not out[200, 60]
 
 
+def test_a_larger_person_seeds_but_a_region_continuing_the_last_mask_is_kept_too():
+    # issue 11: two people in one view; the one nearer the camera (larger) walks away from the player.
+    # One view cannot tell which is the player: the region that was the player a frame ago stays.
+    other = (40, 60, 110, 470)      # 70 × 410: larger than the player, far to the left
+    m = _mask(BODY, other)
+    assert not player_mask(m, CFG)[200, 320]                       # alone, the larger region seeds
+    last = _mask((300, 102, 340, 402))                             # the player a frame ago (moved 2 px)
+    out = player_mask(m, CFG, previous=last)
+    assert out[200, 320] and out[200, 60]                          # both people; 3D selection decides
+    # a region that merely appears where nothing was (a new bystander, a reflection) gets no such pass
+    out = player_mask(_mask(BODY, (40, 80, 85, 330)), CFG, previous=_mask(BODY))
+    assert out[200, 320] and not out[200, 60]
+
+
+def test_a_continuing_region_too_small_to_seed_does_not_come_back_on_its_own():
+    speck = (500, 200, 515, 215)   # 225 px² < seed_min_area_px2, 160 px away: not a piece of the player
+    out = player_mask(_mask(BODY, speck), CFG, previous=_mask(BODY, speck))
+    assert out[200, 320] and not out[207, 507]
+
+
 def test_nothing_below_the_feet():
     glare = (300, 420, 340, 440)   # floor reflection 20 px under the feet
     out = player_mask(_mask(BODY, glare), CFG)

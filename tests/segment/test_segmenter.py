@@ -65,6 +65,21 @@ def test_still_player_is_not_absorbed(registry):
     assert iou(last, body) > 0.8 and iou(last, first) > 0.9
 
 
+def test_player_standing_still_stays_while_a_larger_person_walks_away_beside_them(registry):
+    # issue 11 (scenario intruder): someone nearer the camera than the player walks past and away; when
+    # their regions split, the larger one (theirs) seeds, and the player must not vanish from the view
+    seg, bg, rng = _learnt(registry)
+    body = player_mask(x=200)                                  # arms reach x = 150 … 250
+    seg.apply([noisy(paint(bg, body, SHIRT), rng)])
+    for k in range(30):
+        other = np.zeros_like(body)
+        x0 = 100 - 4 * k                                       # starts 10 px from the player's hand
+        other[20:230, max(0, x0):max(0, x0 + 45)] = True       # ~2.5× the player's area, walking left
+        img = paint(paint(bg, body, SHIRT), other, (170, 60, 40))
+        mask = seg.apply([noisy(img, rng)])[0]
+        assert iou(mask & ~other, body) > 0.85, k
+
+
 def test_freeze_stops_learning_and_relearn_starts_over(registry):
     cfg = SegmentConfig(adapt_rate=0.2)                    # fast adaptation: a still object would be absorbed
     seg, bg, rng = _learnt(registry, config=cfg)

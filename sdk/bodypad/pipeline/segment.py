@@ -392,7 +392,8 @@ class Segmenter:
         if cfg.shadow.enabled and v.background is not None:
             sh = shadow_mask(feed, v.background[y0:y1, x0:x1], fg > 0, cfg.shadow)
             fg[sh] = 0
-        return player_mask(fg, cfg.regions, scale), feed
+        prev = v.last[y0:y1, x0:x1] if v.last is not None else None  # continuity: regions continuing it seed too
+        return player_mask(fg, cfg.regions, scale, previous=prev), feed
 
     def _teach_bands(self, v: _View, c: int, work: np.ndarray, rate: float, scale: float) -> None:
         """Selective update, one band of tile rows per frame: every row learns every ``update_every``

@@ -9,6 +9,16 @@ of the seed; repeat until nothing joins. What is left (a second person far
 away, a reflection across the room) is dropped. Small enclosed holes are
 filled; large ones (between arm and torso) are kept.
 
+Continuity (issue 11, two people): one view cannot tell which of two people
+is the player — the nearer one to the camera is the larger region. So a
+region that could seed on its own (``seed_min_area_px2``) and *continues* the
+previous frame's player mask (at least ``CONTINUE_FRACTION`` of its pixels were
+in it) seeds a group of its own as well, with its own merging; the 3D
+selection (:mod:`bodypad.pipeline.select`) decides between the people. Without
+it, two people who had merged in a view split as one walks away, the larger
+(the one walking out, nearer the camera) seeds, and the player standing still
+vanishes from that view.
+
 All functions take (H, W) uint8 masks (0 / 255) or bool and a ``scale`` that
 converts the config's 640×480 pixel sizes to this image's (lengths ×scale,
 areas ×scale²).
@@ -23,7 +33,12 @@ import numpy as np
 
 from bodypad.models.config.segment import RegionConfig
 
-__all__ = ["Region", "clean", "regions", "merge_regions", "fill_small_holes", "player_mask", "image_scale"]
+__all__ = ["Region", "clean", "regions", "merge_regions", "continuing", "fill_small_holes", "player_mask",
+           "image_scale", "CONTINUE_FRACTION"]
+
+CONTINUE_FRACTION = 0.5
+"""A region continues the previous player mask when at least this fraction of its pixels were in it (a person
+moves far less than half their width between frames)."""
 
 
 def image_scale(width: int, height: int) -> float:
@@ -82,24 +97,38 @@ def _overlap(a0: int, a1: int, b0: int, b1: int) -> int:
     return max(0, min(a1, b1) - max(a0, b0))
 
 
-def merge_regions(found: list[Region], config: RegionConfig, scale: float = 1.0) -> list[Region]:
+def merge_regions(found: list[Region], config: RegionConfig, scale: float = 1.0, *,
+                  also: frozenset[int] | set[int] = frozenset()) -> list[Region]:
     """The regions that make up the player, by the paper's merging criteria.
 
     :param found: regions, largest first (from :func:`regions`).
-    :return: the merged regions (seed first); empty when the largest region
-        is smaller than ``seed_min_area_px2``.
+    :param also: labels of further regions that seed a group of their own
+        (e.g. those :func:`continuing` the previous mask), if large enough to
+        seed; each group merges its pieces as the largest region's does.
+    :return: the merged regions (seeds first, then pieces, group by group);
+        empty when the largest region is smaller than ``seed_min_area_px2``.
     """
-    if not found or found[0].area < config.seed_min_area_px2 * scale * scale:
+    min_seed = config.seed_min_area_px2 * scale * scale
+    if not found or found[0].area < min_seed:
         return []
-    seed = found[0]
+    seeds = [found[0]] + [r for r in found[1:] if r.label in also and r.area >= min_seed]
+    rest = [r for r in found if r not in seeds]
+    kept: list[Region] = []
+    for seed in seeds:
+        kept.append(seed)
+        kept.extend(_grow(seed, rest, config, scale))
+    return kept
+
+
+def _grow(seed: Region, rest: list[Region], config: RegionConfig, scale: float) -> list[Region]:
+    """The pieces of ``rest`` that join ``seed`` (removed from ``rest``), repeated until nothing joins."""
     x0, y0, x1, y1 = seed.x0, seed.y0, seed.x1, seed.y1
     total = seed.area
     limit = config.max_merged_area_frac * seed.area
     max_x = config.max_x_gap_px * scale
     max_y = config.max_y_gap_px * scale
     max_below = config.max_gap_below_px * scale
-    kept = [seed]
-    rest = list(found[1:])
+    kept: list[Region] = []
     changed = True
     while changed and rest:
         changed = False
@@ -115,6 +144,22 @@ def merge_regions(found: list[Region], config: RegionConfig, scale: float = 1.0)
                 x0, y0, x1, y1 = min(x0, r.x0), min(y0, r.y0), max(x1, r.x1), max(y1, r.y1)
                 changed = True
     return kept
+
+
+def continuing(labels: np.ndarray, found: list[Region], previous: np.ndarray | None,
+               fraction: float = CONTINUE_FRACTION) -> set[int]:
+    """Labels of the regions at least ``fraction`` of whose pixels are set in ``previous``.
+
+    :param labels: (H, W) int32 from :func:`regions`.
+    :param previous: (H, W) uint8 / bool, the previous frame's player mask over the same pixels, or None.
+    """
+    if previous is None or len(found) < 2:
+        return set()
+    on = labels[previous > 0]
+    if on.size == 0:
+        return set()
+    hits = np.bincount(on.ravel(), minlength=int(labels.max()) + 1)
+    return {r.label for r in found[1:] if hits[r.label] >= fraction * r.area}
 
 
 def fill_small_holes(mask: np.ndarray, max_area: float) -> np.ndarray:
@@ -158,11 +203,16 @@ def _fill_holes_full(mask: np.ndarray, max_area: float) -> np.ndarray:
     return mask if out is None else out
 
 
-def player_mask(mask: np.ndarray, config: RegionConfig, scale: float = 1.0, *, cleaned: bool = False) -> np.ndarray:
-    """Cleanup, region merging and hole filling: (H, W) uint8 candidates → (H, W) uint8 0/255 player mask."""
+def player_mask(mask: np.ndarray, config: RegionConfig, scale: float = 1.0, *, cleaned: bool = False,
+                previous: np.ndarray | None = None) -> np.ndarray:
+    """Cleanup, region merging and hole filling: (H, W) uint8 candidates → (H, W) uint8 0/255 player mask.
+
+    :param previous: the previous frame's player mask over the same pixels (uint8 / bool), or None: regions
+        continuing it seed too (module doc, continuity).
+    """
     m = mask if cleaned else clean(mask, config, scale)
     labels, found = regions(m, min_area=config.min_area_px2 * scale * scale)
-    kept = merge_regions(found, config, scale)
+    kept = merge_regions(found, config, scale, also=continuing(labels, found, previous))
     if not kept:
         return np.zeros_like(m)
     if len(kept) == len(found) and len(found) == int(labels.max()):

@@ -25,7 +25,14 @@ The fitter models one body. Two things in a hull break that model, and
   into the player and their hulls merged, or the two people's hulls made
   ghost volumes between them — and the track and the fitter's body model are
   dropped (``tracker.reset()``), so it restarts cleanly (nearest the centre,
-  body inside the volume) once they are apart.
+  body inside the volume) once they are apart. "Apart" has hysteresis: a
+  player who is not tracked is acquired only when their component is within
+  ``REACQUIRE_GROWTH`` of the usual size (while it is larger the state stays
+  ``"ambiguous"``). As the other person walks away the hulls separate into
+  components before the ghost volumes between them are gone: the player's
+  component is still ~1.7× its usual size, and a body model initialised on it
+  gets a leg from the ghost for the rest of the track (measured, scenario
+  ``intruder``: right foot 1.3 m off, the Y-pose never read).
 
 ``"ambiguous"`` is not tracked: no skeleton, no pose, no commands (CONVENTIONS
 §3's tracking states; docs/troubleshooting.md).
@@ -41,7 +48,7 @@ from bodypad.models.grid import VoxelGridSpec
 from bodypad.pipeline.types import FitResult, Hull
 
 __all__ = ["PlayerSelector", "Selection", "EDGE_FRACTION", "PERSON_FRACTION", "AMBIGUOUS_M",
-           "MERGE_GROWTH", "FORGET_EMPTY_SETS"]
+           "MERGE_GROWTH", "REACQUIRE_GROWTH", "FORGET_EMPTY_SETS"]
 
 EDGE_FRACTION = 0.02
 """A player not yet tracked is acquired only when at most this fraction of their voxels touch the side walls."""
@@ -51,6 +58,8 @@ AMBIGUOUS_M = 0.3
 """With nobody tracked, two people whose distances to the centre differ by less than this are ambiguous, metres."""
 MERGE_GROWTH = 1.7
 """While tracked, the player's component growing to this many times its usual size (same views) is ambiguous."""
+REACQUIRE_GROWTH = 1.25
+"""Not tracked, the player's component is acquired only below this many times its usual size (same views)."""
 
 FORGET_EMPTY_SETS = 10
 """The player's usual size is forgotten after this many frame sets with an empty hull (a new player may come)."""
@@ -143,7 +152,7 @@ class PlayerSelector:
         state: str | None = None
         size = float(sizes[chosen])
         usual = self.sizes.get(int(hull.n_views))
-        if usual is not None and size > MERGE_GROWTH * usual:
+        if usual is not None and size > (MERGE_GROWTH if self.tracked else REACQUIRE_GROWTH) * usual:
             state = "ambiguous"
         edge = float(self._edge(ij[mine]).mean()) if mine.any() else 0.0
         if state is None and not self.tracked and edge > EDGE_FRACTION:
