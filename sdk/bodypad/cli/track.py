@@ -22,7 +22,7 @@ from urllib.parse import urlencode
 
 import numpy as np
 
-__all__ = ["register", "run", "track", "frame_record", "save_overlay"]
+__all__ = ["register", "run", "track", "resolve_segmenter", "frame_record", "save_overlay"]
 
 log = logging.getLogger(__name__)
 
@@ -37,6 +37,11 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="a video file or image folder, once per camera")
     p.add_argument("--out", type=Path, required=True, metavar="OUT.jsonl", help="where to write the track")
     p.add_argument("--config", type=Path, default=None, metavar="FILE", help="pad config (TOML/JSON)")
+    p.add_argument("--segmenter", default="auto", metavar="NAME",
+                   help="foreground extractor: 'personseg' (MediaPipe person segmentation with the clip background; "
+                        "optional extra), 'clip_mode' (background from the clip alone), any registered name, or "
+                        "'auto' (default: personseg when MediaPipe is installed, else clip_mode; with --config, the "
+                        "config's segment.method)")
     p.add_argument("--grammar", default=None, help="grammar name or file for command events (default: 'default')")
     p.add_argument("--offsets", default=None, help="per-camera frame offsets, comma-separated")
     p.add_argument("--overlay", type=Path, default=None, metavar="PNG",
@@ -80,10 +85,46 @@ class _Bar:
             self.out.flush()
 
 
+def resolve_segmenter(name: str | None, registry: Any, *, configured: str | None = None) -> str:
+    """The foreground extractor ``bodypad track`` uses: ``name``, or for ``'auto'`` / None the best one installed.
+
+    ``'auto'``: ``configured`` (a config file's ``segment.method``) if given,
+    else ``personseg`` when it is registered and MediaPipe is installed, else
+    ``clip_mode``. Asking for ``personseg`` without MediaPipe raises
+    :class:`bodypad.errors.ConfigError` naming what to install; an unknown name
+    raises :class:`bodypad.errors.BodypadInputError` listing the registered ones.
+    """
+    from bodypad.errors import ConfigError
+
+    if name in (None, "auto"):
+        if configured is not None:
+            return configured
+        if "personseg" in registry.foreground and _personseg_available():
+            return "personseg"
+        return "clip_mode"
+    registry.foreground_factory(name)  # unknown names fail here, listing the known ones
+    if name == "personseg" and not _personseg_available():
+        from bodypad_personseg.extractor import INSTALL
+
+        raise ConfigError("--segmenter personseg needs MediaPipe (optional extra 'personseg')",
+                          field="--segmenter", expected=INSTALL, got="mediapipe not installed")
+    return name
+
+
+def _personseg_available() -> bool:
+    try:
+        from bodypad_personseg import available
+    except ImportError:
+        return False
+    return available()
+
+
 def track(calibration: Path, videos: list[Path], *, config: Any = None, grammar: Any = None,
           offsets: list[int] | None = None, registry: Any = None, overlay: Path | None = None,
-          overlay_frame: int | None = None) -> Iterator[dict[str, Any]]:
+          overlay_frame: int | None = None, segmenter: str | None = "auto") -> Iterator[dict[str, Any]]:
     """Yield CONVENTIONS §5 records, one per frame set of the recording, in order.
+
+    ``segmenter``: the foreground extractor (:func:`resolve_segmenter`).
 
     With ``overlay``, frame ``overlay_frame`` (default: the middle one) is
     also saved as a PNG mosaic of the views with silhouettes and the tracked
@@ -100,9 +141,13 @@ def track(calibration: Path, videos: list[Path], *, config: Any = None, grammar:
     from bodypad.plugins import make_plugin_manager
 
     cfg = load_config(config)
+    reg = registry if registry is not None else make_plugin_manager()
     if config is None:  # no clean plate: background from the clip, no rim erosion (SegmentConfig.for_recording)
         cfg = cfg.model_copy(update={"segment": SegmentConfig.for_recording()})
-    reg = registry if registry is not None else make_plugin_manager()
+    method = resolve_segmenter(segmenter, reg, configured=cfg.segment.method if config is not None else None)
+    if method != cfg.segment.method:
+        cfg = cfg.model_copy(update={"segment": cfg.segment.model_copy(update={"method": method})})
+    log.info("bodypad track: foreground extractor %r", method)
     query = [("calibration", str(calibration))] + [("video", str(v)) for v in videos]
     if offsets:
         query.append(("offsets", ",".join(str(o) for o in offsets)))
@@ -112,7 +157,7 @@ def track(calibration: Path, videos: list[Path], *, config: Any = None, grammar:
         interp = make_interpreter(config=cfg, registry=reg, grammar=grammar)
         pipe = Pipeline(backend.rig, cfg, reg, interpreter=interp)
         pipe.segmenter = RecordingSegmenter(backend.rig, cfg.segment, reg)
-        if cfg.segment.method == "clip_mode":  # background from frames spread over the whole clip
+        if hasattr(reg.foreground_factory(method), "prime"):  # background from frames spread over the whole clip
             with open_backend(uri, rig=None, config=cfg) as sampler:
                 n = int(getattr(sampler, "n_frames", 0) or cfg.segment.clip.frames)
                 step = max(1, n // cfg.segment.clip.frames)
@@ -177,7 +222,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         with tmp.open("w", encoding="utf-8") as fh:
             for rec in track(args.calibration, list(args.video), config=args.config, grammar=args.grammar,
-                             offsets=offsets, overlay=args.overlay, overlay_frame=args.overlay_frame):
+                             offsets=offsets, overlay=args.overlay, overlay_frame=args.overlay_frame,
+                             segmenter=args.segmenter):
                 fh.write(json.dumps(rec, separators=(",", ":")) + "\n")
                 done += 1
                 tracked += rec["tracked"]
