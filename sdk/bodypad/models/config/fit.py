@@ -38,7 +38,9 @@ class FitConfig(StrictModel):
     head_iterations: int = Field(default=5, ge=1, description="Head sphere steps per frame (the paper: 1).")
     head_relocate_mode: Literal["keep_length", "paper"] = Field(
         default="keep_length", description="Reading of the head relocation distance d_rl (METHOD §5.2).")
+    head_top_anchor: float = Field(default=0.5, ge=0, description="Beyond the paper: after its sphere steps the head centre is moved along the spine to one head radius below the top of the voxels in a column through it, by at most this many head radii (0 = off).")
     # --- torso (§5.3) ---
+    neck_refine: Literal["paper", "across"] = Field(default="across", description="The neck sphere's centroid moves the neck fully ('paper') or only across the spine ('across', beyond the paper: the sphere at the top of the torso is drawn down into the shoulders, so along the spine the neck keeps its learnt distance from the head).")
     torso_iterations: int = Field(default=6, ge=1, description="Axis refinement iterations of the torso cylinder.")
     torso_elliptic: bool = Field(default=True, description="Label torso voxels with the measured width × depth ellipse (beyond the paper's circle of the mean radius).")
     arms_clear_deg: float = Field(default=50.0, gt=0, lt=180, description="The torso's width and depth are measured only in frames where both upper arms are raised at least this far from hanging, degrees.")
@@ -47,6 +49,7 @@ class FitConfig(StrictModel):
     orientation_elongation: tuple[float, float] = Field(default=(1.0, 1.0), description="The torso's left-right line fit is trusted not at all when the projected upper slab's elongation (s.d. along / across the line) is at most the first value, fully from the second (linear in between), so a round cross-section does not turn the body.")
     facing_tilt_deg: float = Field(default=15.0, gt=0, lt=90, description="Front/back vote: a spine tilted further than this from the vertical votes for the side it leans to (people bend forward), degrees.")
     facing_head_ahead_m: float = Field(default=0.03, gt=0, description="Front/back vote: a head centre further than this off the spine's line (perpendicular to it) votes for the side it is on (the head sits ahead of the neck), metres.")
+    facing_knee_m: float = Field(default=0.1, ge=0, description="Front/back vote: a fitted knee further than this off its hip-foot line votes for the side it bends to (knees bend forward); 0 = off, metres.")
     facing_decay: float = Field(default=0.95, ge=0, lt=1, description="Per-frame decay of the front/back votes.")
     facing_flip_votes: float = Field(default=8.0, gt=0, description="When the decayed votes say 'backwards' by this much, left and right are swapped (the body is turned round).")
     orientation_smoothing: float = Field(default=0.5, ge=0, lt=1, description="Weight of the previous frame in the torso's left-right direction.")

@@ -13,7 +13,7 @@ import numpy as np
 from bodypad.pipeline.fit.geometry import axis_coords, centroid, in_sphere, line_fit_2d, unit
 
 __all__ = [
-    "mean_shift_cube", "track_head", "validate_head", "refine_neck", "refine_torso_axis",
+    "mean_shift_cube", "track_head", "validate_head", "anchor_head_top", "refine_neck", "refine_torso_axis",
     "torso_mask", "TorsoShape", "measure_torso",
 ]
 
@@ -96,6 +96,28 @@ def validate_head(head: np.ndarray, prev_head: np.ndarray, cs: np.ndarray, prev_
     else:
         drl = float(np.linalg.norm(vsp))
     return cs + vhat * drl, True
+
+
+def anchor_head_top(pts: np.ndarray, free: np.ndarray, head: np.ndarray, up: np.ndarray, radius: float, *,
+                    column: float = 0.5, percentile: float = 98.0, min_voxels: int = 5) -> float:
+    """Beyond the paper: the head centre one ``radius`` below the top of the body along the spine.
+
+    The head sphere's mean shift is drawn towards the denser shoulders and
+    torso below it (a sphere at the end of a body has all its extra voxels
+    on one side), so it sinks; the top of the voxels in a thin column
+    (``column``·radius) along ``up`` (unit, the spine direction) through the
+    head does not. Returns how far (metres, signed) the head must move along
+    ``up`` to lie ``radius`` below that top (the ``percentile`` of the
+    column's heights, searched within 2·radius of the head); 0.0 when the
+    column has too few voxels.
+    """
+    d = pts - head
+    h = d @ up
+    r2 = np.einsum("ij,ij->i", d, d) - h * h
+    m = free & (r2 <= (column * radius) ** 2) & (h >= -radius) & (h <= 2.0 * radius)
+    if int(m.sum()) < min_voxels:
+        return 0.0
+    return float(np.percentile(h[m], percentile)) - radius
 
 
 def refine_neck(pts: np.ndarray, free: np.ndarray, estimate: np.ndarray, radius: float) -> tuple[np.ndarray, int]:

@@ -206,13 +206,21 @@ class Tracker:
                                  mode=cfg.head_step_mode, iterations=cfg.head_iterations)
         prev_cs = st.cs
         head, relocated = ts.validate_head(head, prev[J_["head"]], cs, prev_cs, mode=cfg.head_relocate_mode)
+        if cfg.head_top_anchor > 0:
+            up = unit(head - cs)
+            dz = ts.anchor_head_top(pts, free, head, up, md.head_r)
+            lim = cfg.head_top_anchor * md.head_r
+            head = head + up * float(np.clip(dz, -lim, lim))
         hmask = in_sphere(pts, head, md.head_r)
         nh = int(hmask.sum())
         labels[hmask] = PART_INDEX["head"]
         free &= ~hmask
         # 5.3 neck and pelvis
         vs = unit(head - cs)
-        neck, nn = ts.refine_neck(pts, free, head - vs * md.head_offset.value, md.head_r)
+        neck_est = head - vs * md.head_offset.value
+        neck, nn = ts.refine_neck(pts, free, neck_est, md.head_r)
+        if cfg.neck_refine == "across":
+            neck = neck - float((neck - neck_est) @ vs) * vs
         axis0 = unit(prev[J_["pelvis"]] - prev[J_["neck"]]) if not st.fresh else -vs
         axis_down, nt = ts.refine_torso_axis(pts, free, neck, axis0, md.torso_length.value, md.torso_r,
                                              iterations=cfg.torso_iterations)
@@ -369,6 +377,14 @@ class Tracker:
         ahead = float((ahead - (ahead @ sp) * sp) @ fwd)
         if abs(ahead) > cfg.facing_head_ahead_m:
             vote += float(np.sign(ahead))
+        if cfg.facing_knee_m > 0:
+            for side in ("left", "right"):
+                hip, knee, foot = joints[J[side + "_hip"]], joints[J[side + "_knee"]], joints[J[side + "_foot"]]
+                u = unit(foot - hip)
+                off = knee - hip
+                bend = float((off - (off @ u) * u) @ fwd)
+                if abs(bend) > cfg.facing_knee_m:
+                    vote += 0.5 * float(np.sign(bend))
         st.facing = cfg.facing_decay * st.facing + vote
         if st.facing > -cfg.facing_flip_votes:
             return False
