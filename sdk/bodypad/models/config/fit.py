@@ -64,6 +64,8 @@ class FitConfig(StrictModel):
         default="tracked", description="Where the first sphere of each limb segment goes: along last frame's direction ('tracked'), the paper's fixed placement, or both and more ('best': tracked, paper and towards the farthest voxel, the chain holding most of the limb's voxels kept).")
     sphere_margin: float = Field(default=1.3, gt=0.5, le=3, description="Tracked spheres' radius, in half segment lengths.")
     limb_retry_support: float = Field(default=0.6, ge=0, le=5, description="A tracked limb whose segments hold fewer voxels than this fraction of their cylinders' volume is searched again the paper's way on its side of the body.")
+    knee_recentre: float = Field(default=2.0, ge=0, le=3, description="Beyond the paper: each knee is re-centred on the voxels in a sphere of this many thigh radii around it (bone length held), 0 = off.")
+    elbow_recentre: float = Field(default=1.5, ge=0, le=3, description="The same for the elbows, in upper-arm radii, 0 = off.")
     end_from_extremity: bool = Field(default=False, description="Place hands and feet from the limb's extremity (fingertips, sole) less the hand length / ankle height, then the middle joint by two-bone IK (beyond the paper).")
     max_joint_speed_m_s: float = Field(default=6.0, gt=0, description="A joint moving faster than this is an impossible jump: the previous displacement is applied instead, m/s.")
     max_elbow_flexion_deg: float = Field(default=150.0, gt=0, le=180, description="Joint limit of elbow and knee flexion, degrees: a limb folded further is searched again.")

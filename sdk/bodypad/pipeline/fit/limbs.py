@@ -144,7 +144,8 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
              L1: float, L2: float, R1: float, R2: float, offset: float,
              prev_dirs: tuple[np.ndarray, np.ndarray] | None, mode: str = "tracked",
              sphere_margin: float = 1.3, refine_fraction: float = 0.35, refine_iterations: int = 2,
-             end_recentre: bool = False, end_offset: float | None = None, extremity_radius: float = 0.07) -> LimbFit:
+             end_recentre: bool = False, mid_recentre: float = 0.0, end_offset: float | None = None,
+             extremity_radius: float = 0.07) -> LimbFit:
     """The sphere steps of METHOD §5.4 for one limb (arm or leg).
 
     ``pts`` (N, 3): the voxels this limb may use (the returned masks index
@@ -160,7 +161,11 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
     segment's middle refine the direction (the paper's second sphere);
     C_e = root + V̂·L1 (bone length held). With ``end_recentre`` a sphere of
     R1 at C_e re-centres it (grown until it finds voxels), as the paper's
-    last step. The lower segment (hand / foot) alike with L2, R2, its
+    last step; ``mid_recentre`` > 0 re-centres the middle joint alone, with a
+    sphere of ``mid_recentre``·R1 (beyond the paper: where the visual hull
+    merges a segment with its neighbour — thighs joined by phantom volume —
+    the clean joint region fixes the direction better than the segment's
+    centroid). The lower segment (hand / foot) alike with L2, R2, its
     capture sphere continuing the upper direction (paper) or the previous
     lower direction (tracked), using only voxels off the upper segment.
     """
@@ -181,8 +186,9 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
                         refine_iterations=refine_iterations)
     mid = root + d_up * L1
     n_mid = n1
-    if end_recentre:
-        mid_c, n_mid = _grow_centroid(pts, own, mid, R1, 3 * R1)
+    if end_recentre or mid_recentre > 0:
+        r = R1 if end_recentre else mid_recentre * R1
+        mid_c, n_mid = _grow_centroid(pts, own, mid, r, 3 * r)
         d_up = unit(mid_c - root, fallback=d_up)
         mid = root + d_up * L1
     upper = _seg_mask(pts, root, mid, 1.8 * R1)

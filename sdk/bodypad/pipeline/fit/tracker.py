@@ -322,6 +322,7 @@ class Tracker:
                 offset = R1
             prev_dirs = st.dirs.get(name) if not st.fresh else None
             kw = dict(L1=L1, L2=L2, R1=R1, R2=R2, offset=offset, sphere_margin=cfg.sphere_margin,
+                      mid_recentre=cfg.elbow_recentre if name.endswith("arm") else cfg.knee_recentre,
                       end_offset=(md.hand_length if name.endswith("arm") else md.ankle_height)
                       if cfg.end_from_extremity else None)
             fit = lb.fit_limb(pts[sel], root, out_dir, prev_dirs=prev_dirs, mode=cfg.limb_mode, **kw)
