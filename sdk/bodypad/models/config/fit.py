@@ -64,6 +64,7 @@ class FitConfig(StrictModel):
         default="tracked", description="Where the first sphere of each limb segment goes: along last frame's direction ('tracked'), the paper's fixed placement, or both and more ('best': tracked, paper and towards the farthest voxel, the chain holding most of the limb's voxels kept).")
     sphere_margin: float = Field(default=1.3, gt=0.5, le=3, description="Tracked spheres' radius, in half segment lengths.")
     limb_retry_support: float = Field(default=0.6, ge=0, le=5, description="A tracked limb whose segments hold fewer voxels than this fraction of their cylinders' volume is searched again the paper's way on its side of the body.")
+    limb_reach_retry: float = Field(default=0.25, ge=0, le=2, description="Beyond the paper: when a limb's voxels reach further from its root than its fitted end by more than this fraction of the limb's length, the limb is fitted again straightened towards its farthest voxel and the chain holding more voxels is kept (0 = off).")
     knee_recentre: float = Field(default=2.0, ge=0, le=3, description="Beyond the paper: each knee is re-centred on the voxels in a sphere of this many thigh radii around it (bone length held), 0 = off.")
     elbow_recentre: float = Field(default=1.5, ge=0, le=3, description="The same for the elbows, in upper-arm radii, 0 = off.")
     end_from_extremity: bool = Field(default=False, description="Place hands and feet from the limb's extremity (fingertips, sole) less the hand length / ankle height, then the middle joint by two-bone IK (beyond the paper).")

@@ -344,6 +344,17 @@ class Tracker:
                 support2 = int(fit2.upper_mask.sum() + fit2.lower_mask.sum())
                 if (folded and not folded2) or (folded == folded2 and support2 > support):
                     fit, sel = fit2, alt
+            if prev_dirs is not None and cfg.limb_reach_retry > 0 and len(sel):
+                # beyond the paper: a limb whose voxels reach well beyond its fitted end (a fast swing the
+                # tracked spheres lagged behind, then held folded) is tried straightened towards its far voxels
+                d = pts[sel] - root
+                dd = np.einsum("ij,ij->i", d, d)
+                k = int(np.argmax(dd))
+                if np.sqrt(dd[k]) - float(np.linalg.norm(fit.end - root)) > cfg.limb_reach_retry * (L1 + L2):
+                    fdir = unit(d[k], fallback=out_dir)
+                    fit2 = lb.fit_limb(pts[sel], root, out_dir, prev_dirs=(fdir, fdir), mode="tracked", **kw)
+                    if int(fit2.upper_mask.sum() + fit2.lower_mask.sum()) > support:
+                        fit = fit2
             joints[J[mname]] = fit.mid
             joints[J[e]] = fit.end
             exp1 = np.pi * R1 * R1 * 2 * R1 / self.grid.voxel_m ** 3 / self._stride
