@@ -178,3 +178,19 @@ def test_a_plugin_can_bring_its_own_extractor():
     body = player_mask()
     img = paint(np.full((240, 320, 3), 90, np.uint8), body, SHIRT)
     assert iou(seg.apply([img])[0], body) > 0.9
+
+
+def test_lighting_is_followed_when_the_player_spans_the_frame(registry):
+    # A player whose bounding box covers the whole view (arms out, close to the camera): the gain is
+    # measured off the player's mask, not off their box, so a brightening (which no shadow test
+    # removes) is still followed. Measured off the box, no sample was left, the gain froze, and in a
+    # long session flicker then grew the mask frame by frame (the soak's collapse after ~9000 frames).
+    seg, bg, rng = _learnt(registry)
+    body = np.zeros(bg.shape[:2], bool)
+    body[112:128, 4:-4] = True      # arms across the whole width
+    body[4:-4, 150:170] = True      # and a body from top to bottom
+    img = paint(bg, body, SHIRT)
+    for _ in range(3):
+        seg.apply([noisy(img, rng)])
+    ious = [iou(seg.apply([noisy(img, rng, gain=g)])[0], body) for g in (1.05, 1.1, 1.15, 1.15, 1.1, 1.05, 1.1)]
+    assert min(ious) > 0.8, ious

@@ -358,12 +358,13 @@ class Segmenter:
             return
         s = GAIN_STEP
         exclude = None
-        if v.box is not None:
-            # Samples near the player are not background: drop the player's box, grown by protect_px.
-            x0, y0, x1, y1 = grow_box(v.box, self.config.protect_px * scale, v.work)  # type: ignore[arg-type]
-            gh, gw = (work.shape[0] + s - 1) // s, (work.shape[1] + s - 1) // s
-            exclude = np.zeros((gh, gw), bool)
-            exclude[(y0 + s - 1) // s:(y1 + s - 1) // s, (x0 + s - 1) // s:(x1 + s - 1) // s] = True
+        if v.last is not None and v.box is not None:
+            # Samples on or near the player are not background: drop the last mask grown by protect_px
+            # (on the sample grid). Not the mask's bounding box: a player with arms out close to a camera
+            # has a box as big as the view, no sample was left, the gain froze, and under flicker the
+            # mask then grew frame by frame (the soak run's collapse after ~9000 frames).
+            r = max(1, int(round(self.config.protect_px * scale / s)))
+            exclude = cv2.dilate(v.last[::s, ::s], _disc(2 * r + 1)) > 0
         g = estimate_gain(work[::s, ::s], v.background[::s, ::s], exclude, step=1)
         if g is not None:
             v.gain = g
