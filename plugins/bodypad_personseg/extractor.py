@@ -70,8 +70,10 @@ class PersonSegExtractor:
     """MediaPipe person segmentation combined with the clip background's candidates (one camera).
 
     :param combine: ``"person"``, ``"and"`` or ``"or"`` (module doc).
-    :param threshold: person probability above which a pixel is the person.
-    :param near_px: how far the person mask is grown before it gates the clip candidates, px at 640×480.
+    :param threshold: person probability above which a pixel is the person (0.3: on the Pose2Sim demo
+        0.5 cut off hands and feet; measured in docs/tracking-recordings.md).
+    :param near_px: how far the person mask is grown before it gates the clip candidates, px at 640×480
+        (5: the clip's ghost hugs the body, and 15 kept 30 % of the hull more than 10 cm off the body).
     :param static: run MediaPipe's detector on every frame (True), or track from frame to frame
         (False: faster, but the frames must come in order, one recording pass).
     """
@@ -79,7 +81,7 @@ class PersonSegExtractor:
     learns = False
 
     def __init__(self, camera: Camera | None, config: SegmentConfig, *, combine: str = "or",
-                 threshold: float = 0.5, near_px: float = 15.0, static: bool = True,
+                 threshold: float = 0.3, near_px: float = 5.0, static: bool = True,
                  model_complexity: int = 1) -> None:
         if combine not in COMBINE:
             raise ConfigError("unknown person-segmentation combination", field="combine",

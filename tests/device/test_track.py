@@ -31,9 +31,11 @@ def test_a_video_count_that_does_not_match_the_calibration_is_bad_input(pose2sim
 
 @pytest.mark.slow
 @pytest.mark.realdata
-@pytest.mark.xfail(strict=True, reason="known defect (issue 7 open): on the Pose2Sim clip every frame is tracked now, "
-                                       "but the hull's upper body carries a ghost of the clip background (the player's "
-                                       "usual place) and the skeleton is ~0.5 m off the reference (target 0.08 m)")
+@pytest.mark.xfail(strict=True, reason="known defect (issue 7 open): every frame is tracked, but the skeleton is "
+                                       "0.36-0.52 m off the reference (target 0.08 m) with either extractor "
+                                       "(--segmenter auto: personseg where MediaPipe is installed, else clip_mode); "
+                                       "the fitter itself is 0.17 m off on hulls made from the reference body "
+                                       "(docs/tracking-recordings.md)")
 def test_pose2sim_demo_is_tracked_close_to_its_reference(pose2sim_demo, tmp_path):
     out = tmp_path / "track.jsonl"
     videos = sorted((pose2sim_demo / "videos").glob("cam0*.mp4"))

@@ -105,7 +105,8 @@ def test_unknown_combination_is_a_config_error(monkeypatch):
 
 
 def test_without_mediapipe_the_extractor_names_what_to_install(monkeypatch):
-    monkeypatch.setitem(sys.modules, "mediapipe", None)   # import fails as if it were not installed
+    for name in [m for m in sys.modules if m == "mediapipe" or m.startswith("mediapipe.")] + ["mediapipe"]:
+        monkeypatch.setitem(sys.modules, name, None)      # import fails as if it were not installed
     with pytest.raises(ConfigError) as err:
         ext.PersonSegExtractor(None, SegmentConfig.for_recording())
     assert "personseg" in str(err.value) and "mediapipe==0.10.14" in str(err.value)

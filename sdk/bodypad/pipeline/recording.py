@@ -28,7 +28,7 @@ from bodypad.pipeline.hull_clean import BodySelector, consistent_masks, project_
 from bodypad.pipeline.segment import Segmenter
 from bodypad.pipeline.types import Hull
 
-__all__ = ["RecordingSegmenter", "prime_from_clip", "RecordingStages"]
+__all__ = ["RecordingSegmenter", "prime_from_clip", "RecordingStages", "recording_masks"]
 
 log = logging.getLogger(__name__)
 
@@ -118,3 +118,34 @@ class RecordingStages:
         if not self.consistent:
             return masks, body
         return consistent_masks(masks, body, self.cameras), body
+
+
+def recording_masks(frames: Sequence[Sequence[np.ndarray]], rig: Any, ids: Sequence[int], *, segment: Any = None,
+                    registry: Any = None, step: int = 4, passes: int = 1) -> tuple[list[list[np.ndarray | None]], list[Hull]]:
+    """Masks and kept hulls of frames ``ids`` of a recording, as ``bodypad track`` makes them (for measuring).
+
+    :param frames: all frame sets of the recording (one BGR image per camera).
+    :param rig: its :class:`bodypad.models.camera.Rig` (adapted to the images' sizes here).
+    :param segment: a :class:`SegmentConfig` (default ``SegmentConfig.for_recording()``, ``clip_mode``).
+    :param step: the background is estimated from every ``step``-th frame set, re-estimated
+        ``passes`` times outside the player's hull.
+    :return: per frame of ``ids`` the masks (agreeing with the kept hull) and the kept hull.
+    """
+    from bodypad.camera import CameraGroup
+    from bodypad.io.rigfile import adapt_rig
+    from bodypad.models.config.carve import CarveConfig
+    from bodypad.models.config.segment import SegmentConfig
+    from bodypad.pipeline.carve import Carver, default_grid
+
+    rig = adapt_rig(rig, [(f.shape[1], f.shape[0]) for f in frames[0]])
+    cams = CameraGroup.from_rig(rig)
+    carver = Carver(cams, default_grid(rig, CarveConfig()), CarveConfig())
+    seg = RecordingSegmenter(rig, segment if segment is not None else SegmentConfig.for_recording(), registry)
+    prime_from_clip(seg, carver, cams, list(frames[::step]), passes=passes)
+    stages = RecordingStages(carver, cams)
+    masks, hulls = [], []
+    for i in ids:
+        m, body = stages(seg.apply(list(frames[i])))
+        masks.append(m)
+        hulls.append(body)
+    return masks, hulls
