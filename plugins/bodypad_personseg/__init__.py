@@ -1,4 +1,4 @@
-"""``personseg``: person segmentation for recordings without a clean background plate (optional extra).
+"""``personseg``: person segmentation for recordings without a clean background plate (optional dependency: MediaPipe).
 
 The clip background (``clip_mode``) is wrong wherever the player stood most
 of the time, and wrong alike in every view, so its ghost around the upper

@@ -61,7 +61,7 @@ def _pose_solution() -> Any:
     try:
         from mediapipe.python.solutions import pose
     except ImportError as exc:
-        raise ConfigError("the 'personseg' foreground extractor needs MediaPipe (optional extra 'personseg')",
+        raise ConfigError("the 'personseg' foreground extractor needs MediaPipe (an optional dependency, not installed with bodypad)",
                           field="segment.method", expected=INSTALL, got=f"import failed: {exc}") from None
     return pose
 

@@ -1,4 +1,4 @@
-"""``personseg``: person segmentation for recordings without a clean plate (optional extra: MediaPipe).
+"""``personseg``: person segmentation for recordings without a clean plate (optional dependency: MediaPipe).
 
 The combination logic and the CLI's choice of extractor are tested with a
 stand-in for MediaPipe (always run); the real model on the Pose2Sim demo

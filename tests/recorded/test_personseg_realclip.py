@@ -1,6 +1,6 @@
 """``personseg`` on the Pose2Sim demo (real, no clean plate): tight masks and a hull without the ghost.
 
-Needs MediaPipe (the optional extra; skipped with the reason otherwise) and
+Needs MediaPipe (an optional dependency; skipped with the reason otherwise) and
 the shared data. Measured and explained in docs/tracking-recordings.md.
 """
 
@@ -14,7 +14,7 @@ from bodypad.pipeline.recording import recording_masks
 
 from segment import realclip as rc  # tests/ is on sys.path (rootdir-relative packages)
 
-pytest.importorskip("mediapipe", reason="the personseg extractor needs MediaPipe (optional extra 'personseg', "
+pytest.importorskip("mediapipe", reason="the personseg extractor needs MediaPipe (an optional dependency, "
                                         "see bodypad_personseg.extractor.INSTALL)")
 
 pytestmark = [pytest.mark.slow, pytest.mark.realdata]

@@ -39,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--config", type=Path, default=None, metavar="FILE", help="pad config (TOML/JSON)")
     p.add_argument("--segmenter", default="auto", metavar="NAME",
                    help="foreground extractor: 'personseg' (MediaPipe person segmentation with the clip background; "
-                        "optional extra), 'clip_mode' (background from the clip alone), any registered name, or "
+                        "optional dependency), 'clip_mode' (background from the clip alone), any registered name, or "
                         "'auto' (default: personseg when MediaPipe is installed, else clip_mode; with --config, the "
                         "config's segment.method)")
     p.add_argument("--grammar", default=None, help="grammar name or file for command events (default: 'default')")
@@ -106,7 +106,7 @@ def resolve_segmenter(name: str | None, registry: Any, *, configured: str | None
     if name == "personseg" and not _personseg_available():
         from bodypad_personseg.extractor import INSTALL
 
-        raise ConfigError("--segmenter personseg needs MediaPipe (optional extra 'personseg')",
+        raise ConfigError("--segmenter personseg needs MediaPipe (an optional dependency, not installed with bodypad)",
                           field="--segmenter", expected=INSTALL, got="mediapipe not installed")
     return name
 
