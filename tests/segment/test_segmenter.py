@@ -194,3 +194,24 @@ def test_lighting_is_followed_when_the_player_spans_the_frame(registry):
         seg.apply([noisy(img, rng)])
     ious = [iou(seg.apply([noisy(img, rng, gain=g)])[0], body) for g in (1.05, 1.1, 1.15, 1.15, 1.1, 1.05, 1.1)]
     assert min(ious) > 0.8, ious
+
+
+def test_a_long_still_session_does_not_grow_a_margin_round_the_player(registry):
+    # The selective update never teaches the tiles next to the player. Teaching them with the player
+    # replaced by the (noise-free) background image shrank their variance until the camera's flicker
+    # next to the player was foreground: the masks grew a margin. adapt_rate is raised so that minutes
+    # pass in 600 frames; the flicker (±2.5 %) stays under the gain tolerance, as a real camera's does.
+    seg = Segmenter(one_camera_rig(1), SegmentConfig(adapt_rate=0.01), registry)
+    rng = np.random.default_rng(0)
+    bg = background(0)
+    for _ in range(30):
+        seg.apply([noisy(bg, rng, gain=rng.uniform(0.975, 1.025))])
+    body = player_mask()
+    img = paint(bg, body, SHIRT)
+    areas = []
+    for i in range(600):
+        m = seg.apply([noisy(img, rng, gain=rng.uniform(0.975, 1.025))])[0]
+        if i % 100 == 99:
+            areas.append(int(m.sum()))
+    assert iou(m, body) > 0.9
+    assert max(areas) < 1.1 * body.sum(), (areas, int(body.sum()))
