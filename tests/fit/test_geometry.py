@@ -89,3 +89,45 @@ def test_best_limb_mode_unfolds_a_forearm_that_was_tracked_folded() -> None:
     best = fit_limb(arm, sh, out, mode="best", **kw)
     assert np.linalg.norm(best.end - ha) < 0.05
     assert np.linalg.norm(best.mid - el) < 0.05
+
+
+def test_head_top_anchor_lifts_a_sunken_head_to_one_radius_below_the_top() -> None:
+    """A head estimate sunk towards the shoulders moves back up along the spine; a right one stays."""
+    from bodypad.pipeline.fit.torso import anchor_head_top
+
+    from .body import occupancy, skeleton
+
+    j = skeleton()
+    pts = occupancy(j).centres
+    free = np.ones(len(pts), bool)
+    head = j[J["head"]]
+    top = float(pts[np.linalg.norm(pts[:, :2] - head[:2], axis=1) < 0.03, 2].max())
+    r = top - head[2]  # the body's own head radius, so the right answer is the true head centre
+    up = np.array([0.0, 0.0, 1.0])
+    sunk = head - up * 0.06
+    assert abs(anchor_head_top(pts, free, sunk, up, r) - 0.06) < 0.021
+    assert abs(anchor_head_top(pts, free, head, up, r)) < 0.021
+
+
+def test_knee_recentre_undoes_the_pull_of_phantom_volume_between_the_thighs() -> None:
+    """Thighs joined by a slab of phantom voxels: the segment centroid pulls the knee inwards, the knee region does not."""
+    from bodypad.pipeline.fit.limbs import fit_limb
+
+    from .body import GRID, occupancy, skeleton
+
+    j = skeleton()
+    pts = occupancy(j).centres
+    hip, knee = j[J["left_hip"]], j[J["left_knee"]]
+    # phantom: fill the gap between the thighs from 3 cm below the crotch to 10 cm above the knees
+    c = GRID.centres()
+    gap = (np.abs(c[:, 0]) < abs(hip[0])) & (np.abs(c[:, 1]) < 0.06) & (c[:, 2] > knee[2] + 0.10) & (c[:, 2] < hip[2] - 0.03)
+    pts = np.unique(np.vstack([pts, c[gap]]), axis=0)
+    leg = pts[(np.sign(pts[:, 0]) == np.sign(hip[0])) & (pts[:, 2] < hip[2] + 0.02)]
+    L1 = float(np.linalg.norm(knee - hip))
+    L2 = float(np.linalg.norm(j[J["left_foot"]] - knee))
+    down = np.array([0.0, 0.0, -1.0])
+    kw = dict(L1=L1, L2=L2, R1=0.08, R2=0.05, offset=0.08, prev_dirs=(down, down))
+    plain = fit_limb(leg, hip, down, **kw)
+    recentred = fit_limb(leg, hip, down, mid_recentre=2.0, **kw)
+    assert np.linalg.norm(plain.mid - knee) > 0.02  # the phantom does pull the plain fit
+    assert np.linalg.norm(recentred.mid - knee) < 0.5 * np.linalg.norm(plain.mid - knee)
