@@ -398,14 +398,7 @@ class Segmenter:
 
     def _teach_bands(self, v: _View, c: int, work: np.ndarray, rate: float, scale: float) -> None:
         """Selective update, one band of tile rows per frame: every row learns every ``update_every``
-        frames, at ``adapt_rate × update_every``; tiles within ``protect_px`` of the player's last mask
-        are not taught at all (each tile is a model of its own).
-
-        They used to be taught with the player's pixels replaced by the background image. That image
-        is the model's mean, without noise: over minutes the variance next to the player shrank to
-        OpenCV's floor, and the masks grew a noisy margin round the body (woman, full session: IoU of
-        250-frame windows fell from 0.965 to 0.93 after frame 2000; with the tiles skipped, 0.956-0.967).
-        """
+        frames, at ``adapt_rate × update_every``, with the player's surroundings replaced by the background."""
         cfg = self.config
         t = int(v.extractor.tile)
         w, h = v.work  # type: ignore[misc]
@@ -416,25 +409,20 @@ class Segmenter:
             return
         lr = min(1.0, rate * every)
         protect = None
-        if v.box is not None and v.last is not None:
+        if v.box is not None:
             protect = grow_box(v.box, cfg.protect_px * scale, v.work)  # type: ignore[arg-type]
-            d = _disc(cfg.protect_px * scale)
-            m = d.shape[0] // 2
-        cols = -(-w // t)
         for r in rows:
             y0, y1 = r * t, min(h, r * t + t)
-            tiles = None
-            if protect is not None and protect[1] < y1 and protect[3] > y0:
-                a0, a1 = max(0, y0 - m), min(h, y1 + m)
-                near = cv2.dilate(v.last[a0:a1], d)[y0 - a0:y0 - a0 + (y1 - y0)]  # type: ignore[index]
-                hit = np.zeros(cols * t, bool)
-                hit[:w] = near.any(axis=0)
-                if hit.any():
-                    tiles = ~hit.reshape(cols, t).any(axis=1)[None, :]
-                    if not tiles.any():
-                        continue
             teach = self._feed(v, work, (0, y0, w, y1))
-            v.extractor.apply_region(teach, 0, y0, learning_rate=lr, tiles=tiles)
+            if protect is not None and protect[1] < y1 and protect[3] > y0 and v.last is not None:
+                d = _disc(cfg.protect_px * scale)
+                m = d.shape[0] // 2
+                a0, a1 = max(0, y0 - m), min(h, y1 + m)
+                near = cv2.dilate(v.last[a0:a1], d)[y0 - a0:y0 - a0 + (y1 - y0)] > 0
+                if near.any():
+                    teach = teach.copy()
+                    teach[near] = v.background[y0:y1][near]  # type: ignore[index]
+            v.extractor.apply_region(teach, 0, y0, learning_rate=lr)
             bg = v.extractor.background_region(0, y0, w, y1)   # the band's background moved a little
             if bg is not None and v.background is not None:
                 v.background[y0:y1] = bg
