@@ -13,12 +13,37 @@ the recording normally.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
 log = logging.getLogger(__name__)
+
+
+@contextlib.contextmanager
+def _stop_on_ctrl_c():
+    """While recording, the first Ctrl-C asks the loop to stop between frame sets (an event), so it never
+    lands between a camera's image and its timestamp: a KeyboardInterrupt raised inside a write once left
+    a PNG session with 7 images and 6 timestamps, which replay refused. A second Ctrl-C interrupts at once."""
+    stop = threading.Event()
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+
+    def on_int(signum, frame):  # noqa: ARG001
+        log.warning("interrupted: finishing the session (Ctrl-C again to stop at once)")
+        stop.set()
+        signal.signal(signal.SIGINT, previous)
+
+    previous = signal.signal(signal.SIGINT, on_int)
+    try:
+        yield stop
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -67,11 +92,11 @@ def run(args: argparse.Namespace) -> int:
         writer = SessionWriter(args.out, backend.rig, fps=float(getattr(backend, "fps", 25.0) or 25.0),
                                codec=args.codec, sync_tolerance_s=cfg.capture.sync_tolerance_s, source=args.source,
                                overwrite=args.overwrite)
-        with writer:
+        with writer, _stop_on_ctrl_c() as stop:
             t_first = None
             deadline = time.monotonic() + first_timeout
             try:
-                while args.frames is None or writer.sets + len(writer._pending) < args.frames:
+                while (args.frames is None or writer.sets + len(writer._pending) < args.frames) and not stop.is_set():
                     for ev in (backend.pop_events() if hasattr(backend, "pop_events") else []):
                         if ev.type in ("camera_lost", "camera_connected"):
                             log.warning("%s: %s %s", ev.camera, ev.type.replace("_", " "), getattr(ev, "reason", ""))
