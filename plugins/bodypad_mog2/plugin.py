@@ -42,6 +42,7 @@ class Mog2Extractor:
         m = cv2.createBackgroundSubtractorMOG2(history=self.config.history, varThreshold=self.config.var_threshold,
                                                detectShadows=False)
         m.setNMixtures(int(self.config.mixtures))
+        m.setVarMin(float(self.config.var_min))
         return m
 
     def _ensure(self, w: int, h: int) -> None:

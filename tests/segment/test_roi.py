@@ -135,6 +135,20 @@ def test_mog2_is_a_region_extractor_and_tiles_equal_one_model(registry):
         ext.apply_region(img[5:40, 5:40], 5, 5, learning_rate=0)
 
 
+def test_mog2_takes_its_variance_floor_from_the_config(registry):
+    # segment.var_min is MOG2's setVarMin: a higher floor makes a pixel that barely changed stay background.
+    bg = np.full((64, 64, 3), 120, np.uint8)
+    step = bg.copy()
+    step[:, :32] += 6                     # 6 levels brighter: outside a variance-4 Gaussian, inside a 25 one
+    out = {}
+    for vmin in (4.0, 25.0):
+        ext = registry.foreground_factory("mog2")(None, SegmentConfig(var_min=vmin))
+        for i in range(40):
+            ext.apply(bg, learning_rate=0.05)
+        out[vmin] = ext.apply(step, learning_rate=0)[:, :32].mean() / 255
+    assert out[4.0] > 0.9 and out[25.0] < 0.1, out
+
+
 def test_roi_geometry():
     assert roi_box((100, 50, 160, 300), 40, 48, (640, 480), 0.6) == (48, 0, 240, 384)
     assert roi_box((0, 0, 600, 470), 10, 32, (640, 480), 0.6) is None          # nearly the whole frame

@@ -196,15 +196,12 @@ def test_lighting_is_followed_when_the_player_spans_the_frame(registry):
     assert min(ious) > 0.8, ious
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (issue 4 open): the selective update teaches the tiles next to "
-                                       "the player the noise-free background image, their variance collapses and a "
-                                       "margin grows round the body over minutes; skipping those tiles fixed it but "
-                                       "broke recovery after a lighting step (tests/reliability/test_scenarios.py)")
 def test_a_long_still_session_does_not_grow_a_margin_round_the_player(registry):
     # Teaching the tiles next to the player with the player replaced by the (noise-free) background
-    # image shrinks their variance until the camera's flicker next to the player is foreground: the
-    # masks grow a margin. adapt_rate is raised so that minutes
-    # pass in 600 frames; the flicker (±2.5 %) stays under the gain tolerance, as a real camera's does.
+    # image shrank their variance until the camera's flicker next to the player was foreground: the
+    # masks grew a margin (areas up to 1.45x the body with hidden_noise off). adapt_rate is raised so
+    # that minutes pass in 600 frames; the flicker (±2.5 %) stays under the gain tolerance, as a real
+    # camera's does.
     seg = Segmenter(one_camera_rig(1), SegmentConfig(adapt_rate=0.01), registry)
     rng = np.random.default_rng(0)
     bg = background(0)
@@ -219,3 +216,23 @@ def test_a_long_still_session_does_not_grow_a_margin_round_the_player(registry):
             areas.append(int(m.sum()))
     assert iou(m, body) > 0.9
     assert max(areas) < 1.1 * body.sum(), (areas, int(body.sum()))
+
+
+def test_hidden_pixels_are_taught_the_background_with_the_frames_flicker_and_noise():
+    # What the model is taught where the player hides the background: the background scaled by the
+    # frame's brightness ratio, with noise of the visible pixels' scale (not the bare, noise-free mean).
+    from bodypad.pipeline.segment import _hide
+
+    rng = np.random.default_rng(1)
+    bg = background(0)
+    frame = np.clip(np.rint(bg.astype(np.float32) * 1.02 + rng.normal(0, 3.0, bg.shape)), 0, 255).astype(np.uint8)
+    hidden = np.zeros(bg.shape[:2], bool)
+    hidden[60:180, 100:220] = True
+    frame[hidden] = SHIRT
+    bare = _hide(frame, bg, hidden, None)
+    assert np.array_equal(bare[hidden], bg[hidden]) and np.array_equal(bare[~hidden], frame[~hidden])
+    taught = _hide(frame, bg, hidden, np.random.default_rng(0))
+    assert np.array_equal(taught[~hidden], frame[~hidden])
+    d = taught[hidden].astype(np.float32) - bg[hidden].astype(np.float32) * 1.02
+    assert np.all(np.abs(d.mean(axis=0)) < 0.5), d.mean(axis=0)
+    assert np.all(np.abs(d.std(axis=0) - 3.0) < 0.6), d.std(axis=0)

@@ -159,6 +159,37 @@ class _View:
     since_full: int = 0                       # frames since the last whole-frame detection
     regional: bool = False                    # the extractor can work on part of the frame
     stats: dict[str, int] = field(default_factory=lambda: {"roi": 0, "full": 0, "redo": 0})
+    rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))  # hidden pixels' noise
+
+
+def _hide(image: np.ndarray, background: np.ndarray, hidden: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
+    """A copy of ``image`` whose ``hidden`` pixels show the background (what the model is taught there).
+
+    With ``rng``, the background as the visible pixels show it on this frame:
+    scaled by their per-channel brightness ratio to the background (the
+    flicker the gain leaves) plus Gaussian noise of the scale of what is left
+    (robust estimates: medians, on at most ~4000 visible pixels). The bare
+    background is the model's mean, with neither: taught it for minutes, a
+    pixel's variance shrinks to MOG2's floor and the flicker there becomes
+    foreground (a margin round a still player; docs/segmentation.md, *Long sessions*).
+    """
+    out = image.copy()
+    if rng is None:
+        out[hidden] = background[hidden]
+        return out
+    seen = ~hidden
+    n_seen = int(np.count_nonzero(seen))
+    bg_hidden = background[hidden].astype(np.float32)
+    if n_seen >= 50:
+        step = max(1, n_seen // 4000)
+        i_s = image[seen][::step].astype(np.float32)
+        b_s = background[seen][::step].astype(np.float32)
+        ratio = np.median(i_s / np.maximum(b_s, 1.0), axis=0)
+        d = i_s - b_s * ratio
+        sd = 1.4826 * np.median(np.abs(d - np.median(d, axis=0)), axis=0)
+        bg_hidden = bg_hidden * ratio + rng.standard_normal(bg_hidden.shape, dtype=np.float32) * sd.astype(np.float32)
+    out[hidden] = np.clip(np.rint(bg_hidden), 0, 255).astype(np.uint8)
+    return out
 
 
 class Segmenter:
@@ -190,7 +221,7 @@ class Segmenter:
         if self.config.threads > 0:
             cv2.setNumThreads(self.config.threads)  # process-wide: OpenCV has one thread pool
         self.cameras = [Camera.from_spec(c) for c in rig.cameras]
-        self._views = [_View() for _ in self.cameras]
+        self._views = [_View(rng=np.random.default_rng(c)) for c in range(len(self.cameras))]
         self._frozen = False
         self.frame = 0
         self._stagger()
@@ -420,8 +451,7 @@ class Segmenter:
                 a0, a1 = max(0, y0 - m), min(h, y1 + m)
                 near = cv2.dilate(v.last[a0:a1], d)[y0 - a0:y0 - a0 + (y1 - y0)] > 0
                 if near.any():
-                    teach = teach.copy()
-                    teach[near] = v.background[y0:y1][near]  # type: ignore[index]
+                    teach = _hide(teach, v.background[y0:y1], near, v.rng if cfg.hidden_noise else None)  # type: ignore[index]
             v.extractor.apply_region(teach, 0, y0, learning_rate=lr)
             bg = v.extractor.background_region(0, y0, w, y1)   # the band's background moved a little
             if bg is not None and v.background is not None:
@@ -435,8 +465,7 @@ class Segmenter:
         teach = feed
         if v.last is not None and v.box is not None:
             protect = cv2.dilate(v.last, _disc(cfg.protect_px * scale)) > 0
-            teach = feed.copy()
-            teach[protect] = v.background[protect]  # type: ignore[index]
+            teach = _hide(feed, v.background, protect, v.rng if cfg.hidden_noise else None)  # type: ignore[arg-type]
         v.extractor.apply(teach, learning_rate=min(1.0, rate * cfg.update_every))
         v.background_age = 10 ** 9
 

@@ -140,6 +140,9 @@ class SegmentConfig(StrictModel):
                           description="MOG2 Gaussians per pixel (OpenCV's default is 5; 3 gave the same masks on "
                                       "the synthetic world and costs about 20 % less).")
     var_threshold: float = Field(default=6.0, gt=0, description="MOG2 squared Mahalanobis distance threshold.")
+    var_min: float = Field(default=4.0, gt=0, le=75,
+                           description="MOG2 variance floor (setVarMin; OpenCV's default is 4): the smallest "
+                                       "variance a pixel's Gaussian may shrink to, in squared intensity levels.")
     learn_rate: float = Field(default=0.02, ge=0, le=1,
                               description="Learning rate while the scene is empty (initial phase), per frame.")
     adapt_rate: float = Field(default=0.0005, ge=0, le=1,
@@ -152,6 +155,11 @@ class SegmentConfig(StrictModel):
     protect_px: float = Field(default=15.0, ge=0,
                               description="Pixels within this distance of the last player mask are not learnt "
                                           "(and not used to measure the gain), px.")
+    hidden_noise: bool = Field(default=True,
+                               description="Teach the pixels hidden by the player (within protect_px) the background "
+                                           "plus noise of the scale measured on the band's visible background, "
+                                           "not the bare background (whose lack of noise shrinks their variance "
+                                           "over minutes until the flicker there turns foreground).")
     learn_frames: int = Field(default=25, ge=0,
                               description="Frames learnt at learn_rate before switching to adapt_rate.")
     gain_compensation: bool = Field(default=True,
