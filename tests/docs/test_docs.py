@@ -105,3 +105,24 @@ def test_the_link_checker_catches_what_it_should(tmp_path: Path) -> None:
     assert links(page) == ["missing.md", "images/x.png", "pic.png"]
     assert anchors(page) == {"title-here"}
     assert slug("`bodypad_on_frame`") == "bodypad_on_frame" and slug("Frames, units & time") == "frames-units--time"
+
+
+@pytest.mark.slow
+def test_the_quickstart_snippet_runs_as_written_and_prints_yes_then_exit(tmp_path: Path) -> None:
+    # What a newcomer does: copy the quickstart's Python block into first_events.py and run it. Its
+    # events come from the pipeline (the synthetic world's images), not from the world's truth.
+    import subprocess
+    import sys
+
+    text = (DOCS / "quickstart.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"^```python\n(.*?)^```", text, re.S | re.M)
+    assert blocks, "quickstart.md has no python block"
+    script = tmp_path / "first_events.py"
+    script.write_text(blocks[0], encoding="utf-8")
+    run = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    lines = run.stdout.splitlines()
+    commands = [ln.split("COMMAND", 1)[1].strip() for ln in lines if "COMMAND" in ln]
+    assert commands == ["'yes'", "'exit'"], run.stdout
+    assert any(ln.strip().endswith("player_entered") for ln in lines), run.stdout
+    assert lines[-1].startswith("frames: 300 |"), run.stdout
