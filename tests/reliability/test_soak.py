@@ -21,6 +21,8 @@ def test_short_soak_run_keeps_threads_memory_and_camera_events_in_order():
     assert report["expected"]["camera_lost"] == 2  # once per loop
     assert checks["no_events_overflow"]
     assert checks["no_false_commands"], report["false_commands"]
+    assert report["commands_expected_per_loop"] == ["yes"]        # the short script's Y-pose
+    assert checks["commands_as_expected"], report["loops_with_other_commands"]
     assert report["rss_mb"]["growth_after_warmup"] < RSS_LIMIT_MB
 
 

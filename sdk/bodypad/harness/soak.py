@@ -14,12 +14,20 @@ processed), by cycling one *loop* of cached rendered frames through a
 The pad is polled like a game would (every ``--poll-every`` frames, all events
 counted by type). Reported (JSON on stdout, progress on stderr):
 
+- the commands of each loop against its script's (``commands_as_expected``:
+  every loop fires exactly its Y-pose's "yes" and its bow's "exit", no more);
 - resident memory (``VmRSS``) after the first loop (warm-up: caches, LUTs,
   background models) and at the end → ``rss_growth_mb`` (must be < 10 MB);
 - threads before :func:`bodypad.open` and after :meth:`Pad.close` (must be equal);
 - event counts by type, and per loop; what each camera / player count should
   be from the loop's layout (``expected``), and false commands (commands
   fired on a frame whose scene has no player).
+
+Images are 320×240 and voxels 20 mm by default. At 160×120 and 40 mm (the
+first runs) a raised arm is 2–3 px wide: in a Y-pose hold the fit lost it
+for up to 0.7 s and a second "yes" fired in 31 of 142 loops (16 Dec) — a
+limit of fitting at that resolution, which this check would then report on
+every run instead of the pad's own faults.
 
 Exit code 0 when every check holds, 1 otherwise.
 """
@@ -60,7 +68,9 @@ class SoakLoop:
     ``frames[i]``: list (one per camera) of (H, W, 3) uint8 BGR images or
     ``None`` (the camera delivered nothing); ``present[i]``: a player is in
     the scene; ``in_volume[i]``: wholly inside the play volume;
-    ``camera_missing[i]``: camera ``loss_camera`` delivers nothing.
+    ``camera_missing[i]``: camera ``loss_camera`` delivers nothing;
+    ``commands``: the commands the loop's script means, in order (its Y-pose
+    and bow: ``("yes", "exit")``).
     """
 
     frames: list[list[np.ndarray | None]]
@@ -71,6 +81,7 @@ class SoakLoop:
     fps: float
     rig: Any
     names: list[str] = field(default_factory=list)
+    commands: tuple[str, ...] = ()
 
     def __len__(self) -> int:
         return len(self.frames)
@@ -86,7 +97,7 @@ def _script(kind: str) -> tuple[Any, ...]:
             Phase("bow", 2.0), Phase("arms_down", 3.5))
 
 
-def build_loop(*, size: tuple[int, int] = (160, 120), cameras: int = 4, seed: int = 0,
+def build_loop(*, size: tuple[int, int] = (320, 240), cameras: int = 4, seed: int = 0,
                empty_s: float = 4.0, loss_camera: int = 1, loss_s: float = 2.0, script: str = "full") -> SoakLoop:
     """Render one loop of the synthetic world (see the module doc); images are shared, not copied.
 
@@ -114,8 +125,10 @@ def build_loop(*, size: tuple[int, int] = (160, 120), cameras: int = 4, seed: in
     missing[start:end] = True
     for i in np.flatnonzero(missing):
         frames[i][loss_camera] = None
+    commands = tuple({"ypose": "yes", "bow": "exit"}[ph.name] for ph in _script(script) if ph.name in ("ypose", "bow"))
     return SoakLoop(frames=frames, present=present_a, in_volume=in_vol_a, camera_missing=missing,
-                    loss_camera=loss_camera, fps=world.fps, rig=world.rig, names=list(world.rig.names))
+                    loss_camera=loss_camera, fps=world.fps, rig=world.rig, names=list(world.rig.names),
+                    commands=commands)
 
 
 def _edges(flags: np.ndarray, *, loops: int, initial: bool) -> tuple[int, int]:
@@ -125,7 +138,7 @@ def _edges(flags: np.ndarray, *, loops: int, initial: bool) -> tuple[int, int]:
     return int((d > 0).sum()), int((d < 0).sum())
 
 
-def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.04, poll_every: int = 5,
+def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.02, poll_every: int = 5,
              progress_every: int = 10_000, progress: Any = None, **loop_kw: Any) -> dict[str, Any]:
     """Run ``frames`` frame sets through a pad (see the module doc) → the report dict.
 
@@ -143,6 +156,7 @@ def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.04
     backend = MemoryBackend(loop.rig, loop.frames, fps=loop.fps, loops=loops)
     counts: Counter[str] = Counter()
     per_loop: list[Counter[str]] = [Counter() for _ in range(loops)]
+    loop_commands: list[list[str]] = [[] for _ in range(loops)]
     false_commands: list[dict[str, Any]] = []
     log_first: list[tuple[int, str]] = []
     samples: list[tuple[int, float]] = []
@@ -157,6 +171,8 @@ def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.04
             k = ev.frame // L if ev.frame >= 0 else 0
             if 0 <= k < loops:
                 per_loop[k][ev.type] += 1
+                if ev.type == "command":
+                    loop_commands[k].append(ev.name)
             if len(log_first) < 60 and ev.type not in ("pose_changed",):
                 log_first.append((ev.frame, ev.type if ev.type != "command" else f"command:{ev.name}"))
             if ev.type == "command" and ev.frame >= 0 and not loop.present[ev.frame % L]:
@@ -213,6 +229,7 @@ def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.04
         "camera_events_as_expected": all(counts[k] == expected[k] for k in ("camera_connected", "camera_lost")),
         "player_events_as_expected": all(counts[k] == expected[k] for k in ("player_entered", "player_left")),
         "no_false_commands": not false_commands,
+        "commands_as_expected": all(c == list(loop.commands) for c in loop_commands),
         "no_events_overflow": counts["events_overflow"] == 0 and state.events_overflowed == 0,
     }
     return {
@@ -228,6 +245,8 @@ def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.04
         "events": dict(sorted(counts.items())),
         "expected": expected,
         "commands_per_loop": [c["command"] for c in per_loop],
+        "commands_expected_per_loop": list(loop.commands),
+        "loops_with_other_commands": [(k, c) for k, c in enumerate(loop_commands) if c != list(loop.commands)][:20],
         "false_commands": false_commands[:20],
         "first_events": log_first,
         "checks": checks,
@@ -240,9 +259,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--frames", type=int, default=100_000, help="frame sets to process (default 100000)")
     p.add_argument("--empty-s", type=float, default=4.0, help="empty scene at the start of each loop, s (default 4)")
     p.add_argument("--loss-s", type=float, default=2.0, help="one camera delivers nothing for this long per loop, s (default 2)")
-    p.add_argument("--size", default="160x120", help="image size WxH (default 160x120)")
+    p.add_argument("--size", default="320x240", help="image size WxH (default 320x240)")
     p.add_argument("--cameras", type=int, default=4)
-    p.add_argument("--voxel-mm", type=float, default=40.0, help="voxel edge, mm (default 40)")
+    p.add_argument("--voxel-mm", type=float, default=20.0, help="voxel edge, mm (default 20)")
     p.add_argument("--json", default=None, help="also write the report here")
     p.add_argument("--progress-every", type=int, default=10_000)
     args = p.parse_args(argv)
