@@ -115,3 +115,25 @@ def test_confidence_is_a_fraction_per_point() -> None:
     _, res = _run([skeleton(**_arms(1.0))] * 3)
     c = res[-1][0].confidence
     assert c.shape == (15,) and np.all((c >= 0) & (c <= 1)) and c[J["head"]] > 0.5
+
+
+@pytest.mark.parametrize("release", [0.25, 0.0])
+def test_a_misplaced_hand_returns_to_its_forearm(release: float) -> None:
+    # The jump limit held a hand that had once gone wrong in place for good: the limb fit found the
+    # forearm again every frame, and every frame the return was "an impossible jump". A jump away from
+    # a position no voxel supports is taken (full pipeline: the man's left hand stayed 0.4 m off, in
+    # empty space, through every Y-pose of the scripted session).
+    frames = [skeleton(**_arms(1.0))] * 4
+    tr, res = _run(frames, Tracker(FitConfig(jump_release_support=release), GRID))
+    st = tr._state
+    elbow = st.joints[J["left_elbow"]]
+    wrong = elbow + np.array([0.0, -0.2, -0.2])      # forearm folded down and back, into empty space
+    st.joints[J["left_hand"]] = wrong
+    st.dirs["left_arm"] = (st.dirs["left_arm"][0], (wrong - elbow) / np.linalg.norm(wrong - elbow))
+    for i in range(4, 10):                          # time goes on from the first run
+        r = tr.update(occupancy(frames[0]), i * DT)
+    err = np.linalg.norm(r.joints[J["left_hand"]] - frames[0][J["left_hand"]])
+    if release > 0:
+        assert err < 0.08, err
+    else:
+        assert err > 0.15, err   # the old rule keeps it off: the test can tell the two apart

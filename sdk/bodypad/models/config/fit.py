@@ -69,6 +69,7 @@ class FitConfig(StrictModel):
     elbow_recentre: float = Field(default=1.5, ge=0, le=3, description="The same for the elbows, in upper-arm radii, 0 = off.")
     end_from_extremity: bool = Field(default=False, description="Place hands and feet from the limb's extremity (fingertips, sole) less the hand length / ankle height, then the middle joint by two-bone IK (beyond the paper).")
     max_joint_speed_m_s: float = Field(default=6.0, gt=0, description="A joint moving faster than this is an impossible jump: the previous displacement is applied instead, m/s.")
+    jump_release_support: float = Field(default=0.25, ge=0, le=2, description="A limb joint's impossible jump is held back only while its previous direction keeps at least this fraction of the segment's expected voxels along it (beyond the paper: otherwise a hand once misplaced in empty space never returns); 0 = always held back.")
     max_elbow_flexion_deg: float = Field(default=150.0, gt=0, le=180, description="Joint limit of elbow and knee flexion, degrees: a limb folded further is searched again.")
     # --- track state ---
     recheck_every: int = Field(default=5, ge=1, description="Every this many frames the upright-stance initialiser is run beside the track…")

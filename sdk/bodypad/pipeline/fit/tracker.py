@@ -281,7 +281,7 @@ class Tracker:
         self._fit_limbs(pts, free, labels, joints, conf, prev, lat, axis_down, st)
 
         if not st.fresh:
-            self._constrain(joints, conf, prev, cs - prev_cs, t - st.t)
+            self._constrain(joints, conf, prev, cs - prev_cs, t - st.t, pts=pts)
             if self._facing_vote(joints, lat, st):
                 lat = -lat
         ok = fill >= cfg.min_torso_fill and nh > 0 and bool(np.all(np.isfinite(joints)))
@@ -408,13 +408,22 @@ class Tracker:
         return True
 
     def _constrain(self, joints: np.ndarray, conf: np.ndarray, prev: np.ndarray, body_disp: np.ndarray,
-                   dt: float) -> None:
+                   dt: float, pts: np.ndarray | None = None) -> None:
         """No impossible jumps (beyond the paper's validation).
 
         A torso point moving faster than ``max_joint_speed_m_s`` takes its
         previous position moved with the tracking cube; a limb joint whose
         position relative to its parent changes faster keeps its previous
-        direction from the parent (bone length held).
+        direction from the parent (bone length held) — unless (``pts`` given)
+        the far half of the held segment has fewer voxels along it than
+        ``jump_release_support`` × its expected count: the jump then leaves a
+        position the hull does not support. Without that exception a hand
+        once misplaced could never come back: the limb fit found the forearm
+        again every frame, and every frame the return was a jump (the man's
+        left hand held 0.4 m off, in empty space, through every Y-pose of the
+        scripted session). Comparing the two segments' counts instead (jump
+        when the new one has more) let the woman's raised arms jump down into
+        the denser hair and shoulders.
         """
         if dt <= 0:
             return
@@ -423,9 +432,20 @@ class Tracker:
             if np.linalg.norm(joints[k] - prev[k] - body_disp) > lim:
                 joints[k] = prev[k] + body_disp
                 conf[k] *= 0.5
-        for r, mname, e in LIMBS.values():
-            for parent, child in ((J[r], J[mname]), (J[mname], J[e])):
+        release = self.config.jump_release_support
+        check = pts is not None and len(pts) > 0 and release > 0
+        for name, (r, mname, e) in LIMBS.items():
+            L1, L2, R1, R2 = self.model.limb(name)
+            for (parent, child), radius, length in (((J[r], J[mname]), R1, L1), ((J[mname], J[e]), R2, L2)):
                 rel, prel = joints[child] - joints[parent], prev[child] - prev[parent]
                 if np.linalg.norm(rel - prel) > lim:
-                    joints[child] = joints[parent] + unit(prel) * np.linalg.norm(rel)
+                    held = joints[parent] + unit(prel) * np.linalg.norm(rel)
+                    if check:
+                        # the far half of the held segment (the near half always meets the joint's voxels)
+                        expected = 0.5 * np.pi * radius * radius * length / self.grid.voxel_m ** 3 / self._stride
+                        half = 0.5 * (joints[parent] + held)
+                        near = lb.segment_dist2(pts, half, held) <= (1.8 * radius) ** 2
+                        if np.count_nonzero(near) < release * expected:
+                            continue  # the held segment is in empty space: take the jump
+                    joints[child] = held
                     conf[child] *= 0.5
