@@ -155,7 +155,6 @@ def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.02
     rss_start = rss_mb()
     backend = MemoryBackend(loop.rig, loop.frames, fps=loop.fps, loops=loops)
     counts: Counter[str] = Counter()
-    per_loop: list[Counter[str]] = [Counter() for _ in range(loops)]
     loop_commands: list[list[str]] = [[] for _ in range(loops)]
     false_commands: list[dict[str, Any]] = []
     log_first: list[tuple[int, str]] = []
@@ -169,10 +168,8 @@ def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.02
         for ev in events:
             counts[ev.type] += 1
             k = ev.frame // L if ev.frame >= 0 else 0
-            if 0 <= k < loops:
-                per_loop[k][ev.type] += 1
-                if ev.type == "command":
-                    loop_commands[k].append(ev.name)
+            if 0 <= k < loops and ev.type == "command":
+                loop_commands[k].append(ev.name)
             if len(log_first) < 60 and ev.type not in ("pose_changed",):
                 log_first.append((ev.frame, ev.type if ev.type != "command" else f"command:{ev.name}"))
             if ev.type == "command" and ev.frame >= 0 and not loop.present[ev.frame % L]:
@@ -244,7 +241,7 @@ def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.02
         "threads": {"before": threads_before, "while_open": threads_open, "after": threads_after},
         "events": dict(sorted(counts.items())),
         "expected": expected,
-        "commands_per_loop": [c["command"] for c in per_loop],
+        "commands_per_loop": [len(c) for c in loop_commands],
         "commands_expected_per_loop": list(loop.commands),
         "loops_with_other_commands": [(k, c) for k, c in enumerate(loop_commands) if c != list(loop.commands)][:20],
         "false_commands": false_commands[:20],

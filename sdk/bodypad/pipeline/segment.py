@@ -177,13 +177,12 @@ def _hide(image: np.ndarray, background: np.ndarray, hidden: np.ndarray, rng: np
     if rng is None:
         out[hidden] = background[hidden]
         return out
-    seen = ~hidden
-    n_seen = int(np.count_nonzero(seen))
+    seen = np.flatnonzero(~hidden.ravel())
     bg_hidden = background[hidden].astype(np.float32)
-    if n_seen >= 50:
-        step = max(1, n_seen // 4000)
-        i_s = image[seen][::step].astype(np.float32)
-        b_s = background[seen][::step].astype(np.float32)
+    if len(seen) >= 50:
+        seen = seen[::max(1, len(seen) // 4000)]   # gather only the sample, not every visible pixel
+        i_s = image.reshape(-1, image.shape[-1])[seen].astype(np.float32)
+        b_s = background.reshape(-1, background.shape[-1])[seen].astype(np.float32)
         ratio = np.median(i_s / np.maximum(b_s, 1.0), axis=0)
         d = i_s - b_s * ratio
         sd = 1.4826 * np.median(np.abs(d - np.median(d, axis=0)), axis=0)
