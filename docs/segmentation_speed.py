@@ -6,7 +6,10 @@ variant segments the same pre-rendered frame set in turn (man / locomotion,
 the frame sets after the learning phase and the T-pose are printed, in CPU
 time of this thread (OpenCV on one thread) unless ``--wall``.
 
-    python docs/segmentation_speed.py [--frames 200] [--wall] [--profile]
+    python docs/segmentation_speed.py [--frames 200] [--wall] [--profile] [--variant NAME:FIELD=V,...]
+
+``--variant`` (repeatable) adds a ``SegmentConfig`` with those fields changed
+(dotted names for nested ones: ``roi.tile_px=64``) beside the default ROI path.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ def main() -> None:
     ap.add_argument("--start", type=int, default=60, help="first frame set timed")
     ap.add_argument("--wall", action="store_true", help="wall time, OpenCV's default threads")
     ap.add_argument("--profile", action="store_true", help="cProfile of the ROI path")
+    ap.add_argument("--variant", action="append", default=[], help="NAME:FIELD=V,... a changed SegmentConfig")
     args = ap.parse_args()
     if not args.wall:
         cv2.setNumThreads(1)
@@ -56,6 +60,17 @@ def main() -> None:
         truths.append(truth.player_masks)
     variants = {"mog2 alone": Mog2Alone(4), "whole frame": Segmenter(world.rig, SegmentConfig(roi={"enabled": False})),
                 "roi": Segmenter(world.rig, SegmentConfig())}
+    for spec in args.variant:
+        name, _, fields = spec.partition(":")
+        over: dict = {}
+        for item in filter(None, fields.split(",")):
+            key, _, val = item.partition("=")
+            *path, last = key.split(".")
+            d = over
+            for part in path:
+                d = d.setdefault(part, {})
+            d[last] = float(val) if "." in val else int(val)
+        variants[name] = Segmenter(world.rig, SegmentConfig.model_validate(over))
     ms = {k: [] for k in variants}
     ious = {k: [] for k in variants}
     prof = cProfile.Profile(clock) if args.profile else None

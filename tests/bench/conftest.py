@@ -32,7 +32,7 @@ def moving_sequence():
     cfg = PadConfig()
     reg = make_plugin_manager()
     pipe = Pipeline(world.rig, cfg, reg, grid=VoxelGridSpec(lo=tuple(lo), hi=tuple(hi), voxel_m=0.02),
-                    interpreter=make_interpreter(config=cfg, registry=reg), workers=1)
+                    interpreter=make_interpreter(config=cfg, registry=reg), workers=1, processes=0)
     held = skip + (len(frames) - skip) // 2
     results = [pipe.process(FrameSet(index=i, t=i / world.fps, images=tuple(f))) for i, f in enumerate(frames[:held])]
     return Sequence(world, frames, skip, results, pipe, held)

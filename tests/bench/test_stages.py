@@ -40,13 +40,15 @@ def _cycle(items):
     return itertools.cycle(items)
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_segment_4_views(benchmark, moving_sequence, workers):
+@pytest.mark.parametrize("workers,processes", [(1, 0), (2, 0), (2, 2)], ids=["1-thread", "2-threads", "2-processes"])
+def test_segment_4_views(benchmark, moving_sequence, workers, processes):
     from bodypad.pipeline.run import Pipeline
     from bodypad.plugins import make_plugin_manager
 
     seq = moving_sequence
-    pipe = Pipeline(seq.world.rig, PadConfig(), make_plugin_manager(), grid=_grid(seq.world, 0.02), workers=workers)
+    pipe = Pipeline(seq.world.rig, PadConfig(), make_plugin_manager(), grid=_grid(seq.world, 0.02), workers=workers,
+                    processes=processes)
+    assert getattr(pipe.segmenter, "processes", 0) == processes
     for f in seq.frames[: seq.skip]:
         pipe.segment_images(f)
     moving = iter(range(seq.skip, seq.held))

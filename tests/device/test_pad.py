@@ -210,16 +210,17 @@ def synthetic_frames():
     return world, [world.frame(i) for i in range(world.n_frames)]
 
 
-def _pipeline_factory(workers):
+def _pipeline_factory(workers, processes=0):
     from bodypad.pipeline.run import Pipeline
 
     def make(rig, config, registry, *, interpreter=None):
-        return Pipeline(rig, config, registry, interpreter=interpreter, workers=workers)
+        return Pipeline(rig, config, registry, interpreter=interpreter, workers=workers, processes=processes)
 
     return make
 
 
-def test_threaded_pad_gives_the_same_results_as_the_sequential_pipeline(synthetic_frames):
+@pytest.mark.parametrize("processes", [0, 2], ids=["segment-threads", "segment-processes"])
+def test_threaded_pad_gives_the_same_results_as_the_sequential_pipeline(synthetic_frames, processes):
     from bodypad.capture.backend import FrameSet
     from bodypad.capture.memory import MemoryBackend
     from bodypad.pipeline.interpret import Interpreter
@@ -231,14 +232,21 @@ def test_threaded_pad_gives_the_same_results_as_the_sequential_pipeline(syntheti
     reg = make_plugin_manager()
     plain = _pipeline_factory(1)(world.rig, cfg, reg,
                                  interpreter=Interpreter(cfg.interpret, resolve_grammars(None, registry=reg, config=cfg.interpret)))
-    assert plain.workers == 1
+    assert plain.workers == 1 and not hasattr(plain.segmenter, "processes")  # in-process, cameras in turn
     expected = [plain.process(FrameSet(index=i, t=i / world.fps, images=tuple(f))) for i, f in enumerate(frames)]
 
     rec = Results()
-    with bodypad.open(MemoryBackend(world.rig, frames, fps=world.fps), pipeline=_pipeline_factory(2),
+    with bodypad.open(MemoryBackend(world.rig, frames, fps=world.fps), pipeline=_pipeline_factory(2, processes),
                       plugins=[rec]) as pad:
-        assert pad._split and pad.pipeline.workers == 2  # the path under test: two halves, cameras on 2 threads
+        # the path under test: two halves, the cameras on 2 threads or in 2 worker processes
+        assert pad._split and pad.pipeline.workers == 2
+        assert getattr(pad.pipeline.segmenter, "processes", 0) == processes
         events = list(pad)
+        if processes:
+            workers = [w.proc for w in pad.pipeline.segmenter._started]
+            assert len(workers) == processes and all(p.poll() is None for p in workers)
+    if processes:
+        assert all(p.poll() is not None for p in workers)  # closing the pad stopped its workers
     assert len(rec.results) == len(expected) == len(frames)
     for a, b in zip(rec.results, expected):
         _same_result(a, b)

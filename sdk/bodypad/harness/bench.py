@@ -174,7 +174,7 @@ def _through_pad(world: Any, frames: list, *, voxel_m: float, live: bool, rate_f
     cfg = {"carve": {"voxel_m": voxel_m, "bounds": [list(map(float, lo)), list(map(float, hi))]}}
     backend = (_WarmThenLive(world.rig, frames, fps=rate_fps, warm=warm, clock=clock) if live
                else MemoryBackend(world.rig, frames, fps=rate_fps))
-    c_start = time.process_time()
+    c_start = time.process_time() + _children_cpu_s()
     with bodypad.open(backend, config=cfg, plugins=[clock]) as pad:
         t_start = time.perf_counter()  # the cap is for the run, not for building the tables
         while not pad.ended and time.perf_counter() - t_start < seconds_cap:
@@ -182,8 +182,17 @@ def _through_pad(world: Any, frames: list, *, voxel_m: float, live: bool, rate_f
             time.sleep(0.002)
         info = {"pipelined": bool(getattr(pad, "_split", False)),
                 "segment_workers": int(getattr(pad.pipeline, "workers", 1)),
-                "cpu_s": time.process_time() - c_start}
+                "segment_processes": int(getattr(pad.pipeline.segmenter, "processes", 0))}
+    info["cpu_s"] = time.process_time() + _children_cpu_s() - c_start  # the workers' CPU once they are waited for
     return list(clock.done), info
+
+
+def _children_cpu_s() -> float:
+    """CPU seconds of this process's finished (waited-for) children: the pad's segmentation workers."""
+    import resource
+
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return float(ru.ru_utime + ru.ru_stime)
 
 
 def e2e(world: Any, frames: list, *, voxel_m: float, skip: int, latency_frames: int = 100,
@@ -236,7 +245,7 @@ def stages(world: Any, frames: list, *, voxel_m: float, skip: int, workers: int 
     cfg = PadConfig.model_validate({"carve": {"voxel_m": voxel_m}})
     reg = make_plugin_manager()
     pipe = Pipeline(world.rig, cfg, reg, grid=VoxelGridSpec(lo=tuple(lo), hi=tuple(hi), voxel_m=voxel_m),
-                    interpreter=make_interpreter(config=cfg, registry=reg), workers=workers)
+                    interpreter=make_interpreter(config=cfg, registry=reg), workers=workers, processes=0)
     times: list[dict[str, float]] = []
     for i, imgs in enumerate(frames):
         res = pipe.process(FrameSet(index=i, t=i / world.fps, images=tuple(imgs)))

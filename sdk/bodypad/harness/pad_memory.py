@@ -22,6 +22,10 @@ Reported (MB, from ``/proc/self/status``):
   minutes of a 25 fps camera;
 - ``rss_mb_end`` (VmRSS, includes touched frame pages and shared libraries)
   and ``file_mb_end`` (RssFile), for reference.
+
+The pad's segmentation worker processes (``segment.processes``) are counted
+with it (``pad_status_mb``: this process and its children), their own
+interpreters included; ``segment_workers`` says how many there were.
 """
 
 from __future__ import annotations
@@ -50,6 +54,38 @@ def proc_status_mb() -> dict[str, float]:
     return out
 
 
+def _child_pids() -> list[int]:
+    pids: list[int] = []
+    try:
+        import os
+
+        for task in os.listdir("/proc/self/task"):
+            with open(f"/proc/self/task/{task}/children", encoding="ascii") as f:
+                pids += [int(x) for x in f.read().split()]
+    except OSError:
+        pass
+    return pids
+
+
+def pad_status_mb() -> dict[str, float]:
+    """:func:`proc_status_mb` of this process plus its children (the pad's segmentation worker
+    processes, ``bodypad.pipeline.segment_proc``): their memory is the pad's too. ``workers``: how many."""
+    out = proc_status_mb()
+    n = 0
+    for pid in _child_pids():
+        try:
+            with open(f"/proc/{pid}/status", encoding="ascii") as f:
+                for line in f:
+                    key = line.split(":", 1)[0]
+                    if key in ("VmRSS", "RssAnon", "RssFile"):
+                        out[key] = out.get(key, 0.0) + int(line.split()[1]) / 1024.0
+            n += 1
+        except OSError:
+            continue
+    out["workers"] = float(n)
+    return out
+
+
 def measure(frames_path: str, *, voxel_m: float, sets: int, warm_sets: int, samples: int = 20) -> dict[str, Any]:
     """Open a pad on the memory-mapped frame cache, run ``sets`` frame sets lock-step, report memory."""
     import numpy as np
@@ -75,9 +111,9 @@ def measure(frames_path: str, *, voxel_m: float, sets: int, warm_sets: int, samp
         def bodypad_on_frame(self, result: Any) -> None:
             i = result.index
             if i == warm_sets - 1:
-                warm.update(proc_status_mb())
+                warm.update(pad_status_mb())
             if i >= warm_sets and (i - warm_sets) % every == 0:
-                trace.append((i, proc_status_mb().get("RssAnon", 0.0)))
+                trace.append((i, pad_status_mb().get("RssAnon", 0.0)))
 
     import gc
 
@@ -91,9 +127,9 @@ def measure(frames_path: str, *, voxel_m: float, sets: int, warm_sets: int, samp
             pad.poll()
             time.sleep(0.01)
         done = pad.state.frames_processed
+        gc.collect()
+        end = pad_status_mb()  # before the pad closes: its worker processes are still there
     wall = time.perf_counter() - t0
-    gc.collect()
-    end = proc_status_mb()
     warm_anon = warm.get("RssAnon", float("nan"))
     return {
         "voxel_m": voxel_m, "sets": done, "warm_sets": warm_sets, "cameras": cams, "size": list(size),
@@ -106,6 +142,7 @@ def measure(frames_path: str, *, voxel_m: float, sets: int, warm_sets: int, samp
         "rss_mb_end": end.get("VmRSS", 0.0),
         "file_mb_end": end.get("RssFile", 0.0),
         "hwm_mb": end.get("VmHWM", 0.0),
+        "segment_workers": int(warm.get("workers", 0)),
         "trace_anon_mb": [[i, round(a, 2)] for i, a in trace],
     }
 

@@ -40,7 +40,7 @@ from bodypad.models.grid import VoxelGridSpec
 from bodypad.pipeline.select import PlayerSelector
 from bodypad.pipeline.types import FitResult, FrameResult
 
-__all__ = ["Pipeline", "Interpreter", "Segmented", "default_workers"]
+__all__ = ["Pipeline", "Interpreter", "Segmented", "default_workers", "default_processes"]
 
 log = logging.getLogger(__name__)
 
@@ -55,6 +55,19 @@ def default_workers(n_cameras: int) -> int:
     if env:
         return max(1, int(env))
     return max(1, min(2, os.cpu_count() or 1, n_cameras))
+
+
+def default_processes(n_cameras: int, configured: int = -1) -> int:
+    """Segmentation worker processes: ``configured`` when ≥ 0, else (auto) one per core, at most 2 and at
+    most one per camera, and none on a one-core machine (a worker would only compete with the fitter).
+    ``$BODYPAD_SEGMENT_PROCESSES`` overrides both."""
+    env = os.environ.get("BODYPAD_SEGMENT_PROCESSES")
+    if env:
+        return max(0, int(env))
+    if configured >= 0:
+        return int(configured)
+    cores = os.cpu_count() or 1
+    return 0 if cores < 2 else max(1, min(2, cores, n_cameras))
 
 
 @dataclass
@@ -85,11 +98,16 @@ class Pipeline:
         Threads segmenting the cameras of one frame set (the calling thread
         is one of them); default :func:`default_workers` (the number of cores,
         at most 2; ``$BODYPAD_SEGMENT_WORKERS`` overrides). 1 = sequential.
+        Not used when segmentation runs in worker processes.
+    processes:
+        Segmentation worker processes (:mod:`bodypad.pipeline.segment_proc`):
+        default :func:`default_processes` from ``config.segment.processes``;
+        0 = segment in this process (on ``workers`` threads).
     """
 
     def __init__(self, rig: Rig, config: PadConfig, registry: Any = None, *,
                  grid: VoxelGridSpec | None = None, interpreter: Interpreter | None = None,
-                 workers: int | None = None) -> None:
+                 workers: int | None = None, processes: int | None = None) -> None:
         from bodypad.pipeline.carve import Carver, default_grid
         from bodypad.pipeline.fit import Tracker
         from bodypad.pipeline.segment import Segmenter
@@ -98,7 +116,18 @@ class Pipeline:
         self.config = config
         self.cameras = CameraGroup.from_rig(rig)
         self.grid = grid if grid is not None else default_grid(rig, config.carve)
-        self.segmenter = Segmenter(rig, config.segment, registry)
+        self.segmenter: Any = None
+        procs = default_processes(len(rig.cameras), config.segment.processes) if processes is None else int(processes)
+        if procs > 0:
+            from bodypad.pipeline.segment_proc import ProcessSegmenter, can_run_in_processes
+
+            if can_run_in_processes(config.segment, registry):
+                self.segmenter = ProcessSegmenter(rig, config.segment, processes=procs)
+            else:
+                log.warning("segmentation in-process: extractor %r is not an installed plugin's, which worker "
+                            "processes could not load", config.segment.method)
+        if self.segmenter is None:
+            self.segmenter = Segmenter(rig, config.segment, registry)
         self.carver = Carver(self.cameras, self.grid, config.carve)
         self.tracker = Tracker(config.fit, self.grid)
         self.interpreter = interpreter
@@ -117,7 +146,8 @@ class Pipeline:
 
     def segment_images(self, images: Sequence[np.ndarray | None]) -> list[np.ndarray | None]:
         """Per camera an (H, W) bool mask (None where the image is None); the same as ``Segmenter.apply``."""
-        return self.segmenter.apply(list(images), run=self._run_shared if self.workers > 1 else None)
+        threads = self.workers > 1 and not getattr(self.segmenter, "processes", 0)
+        return self.segmenter.apply(list(images), run=self._run_shared if threads else None)
 
     def _run_shared(self, work_one, cameras: Sequence[int]) -> None:
         """Call ``work_one(c)`` for every camera, shared between this thread and the helper threads."""
@@ -171,11 +201,15 @@ class Pipeline:
         self.player_selector.reset()
 
     def close(self) -> None:
-        """Stop the segmentation helper threads (idempotent; a later frame set starts them again)."""
+        """Stop the segmentation helper threads (idempotent; a later frame set starts them again) and
+        the segmentation worker processes, if any (for good: they hold the background models)."""
         with self._pool_lock:
             pool, self._pool = self._pool, None
         if pool is not None:
             pool.shutdown(wait=True)
+        stop = getattr(self.segmenter, "close", None)
+        if callable(stop):
+            stop()
 
     def _executor(self) -> ThreadPoolExecutor:
         with self._pool_lock:

@@ -53,7 +53,8 @@ from bodypad.pipeline.segment_regions import image_scale, player_mask
 from bodypad.pipeline.segment_roi import Box, active_tiles, bounding_box, grow_box, near_inactive
 from bodypad.pipeline.segment_shadow import shadow_mask
 
-__all__ = ["ForegroundExtractor", "RegionExtractor", "Segmenter", "work_size", "estimate_gain"]
+__all__ = ["ForegroundExtractor", "RegionExtractor", "Segmenter", "work_size", "estimate_gain", "check_image",
+           "check_image_count"]
 
 log = logging.getLogger(__name__)
 
@@ -109,6 +110,21 @@ class RegionExtractor(Protocol):
     def background_region(self, x0: int, y0: int, x1: int, y1: int) -> np.ndarray | None:
         """(y1 − y0, x1 − x0, 3) uint8 background of the region (may be a view: copy to keep)."""
         ...
+
+
+def check_image_count(images: Sequence[Any], n_cameras: int) -> None:
+    """:class:`BodypadInputError` unless there is one image (or None) per camera of the rig."""
+    if len(images) != n_cameras:
+        raise BodypadInputError("wrong number of images for the rig", field="images",
+                                expected=f"{n_cameras} (one per camera)", got=str(len(images)))
+
+
+def check_image(c: int, img: Any) -> None:
+    """:class:`BodypadInputError` naming ``images[c]`` unless ``img`` is an (H, W, 3) uint8 array."""
+    if not isinstance(img, np.ndarray) or img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8:
+        got = f"{img.shape} {img.dtype}" if isinstance(img, np.ndarray) else type(img).__name__
+        raise BodypadInputError("camera image must be (H, W, 3) uint8 BGR", field=f"images[{c}]",
+                                expected="(H, W, 3) uint8", got=got)
 
 
 def work_size(width: int, height: int, config: SegmentConfig) -> tuple[int, int]:
@@ -328,14 +344,10 @@ class Segmenter:
         return self._apply_one(c, image, roi)
 
     def _check_count(self, images: Sequence[Any]) -> None:
-        if len(images) != len(self.cameras):
-            raise BodypadInputError("wrong number of images for the rig", field="images",
-                                    expected=f"{len(self.cameras)} (one per camera)", got=str(len(images)))
+        check_image_count(images, len(self.cameras))
 
     def _to_work(self, c: int, img: np.ndarray) -> np.ndarray:
-        if img.ndim != 3 or img.shape[2] != 3 or img.dtype != np.uint8:
-            raise BodypadInputError("camera image must be (H, W, 3) uint8 BGR", field=f"images[{c}]",
-                                    expected="(H, W, 3) uint8", got=f"{img.shape} {img.dtype}")
+        check_image(c, img)
         v = self._views[c]
         h, w = img.shape[:2]
         if v.size != (w, h):

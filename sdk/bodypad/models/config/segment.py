@@ -182,6 +182,11 @@ class SegmentConfig(StrictModel):
     roi: RoiConfig = Field(default_factory=RoiConfig)
     threads: int = Field(default=0, ge=0, le=64,
                          description="cv2 threads for this stage; 0 = leave OpenCV's setting alone.")
+    processes: int = Field(default=-1, ge=-1, le=64,
+                           description="Segment in this many worker processes (camera c in worker c % processes; "
+                                       "the same masks, and no GIL shared with the fitter); 0 = in the pad's own "
+                                       "process (on its threads); -1 = auto: one per core, at most 2, none on one "
+                                       "core. Worker processes load extractors from installed plugins only.")
 
     @classmethod
     def for_recording(cls) -> "SegmentConfig":

@@ -1,0 +1,463 @@
+"""Segmentation in worker processes: the cameras' silhouettes without sharing the GIL with the fitter.
+
+In one process, the pad's segmentation threads and its fitting thread take
+turns at the GIL: segmentation makes hundreds of short OpenCV and numpy calls
+per frame set (each releases and retakes the lock) while the fitter runs
+Python between its small numpy calls. Measured with ``py-spy`` and per-thread
+``/proc`` counters (docs/performance.md), the three threads then switched
+~6,000 times a second each and did their work at about half speed: a set
+whose stages take 39 ms of CPU alone cost the pad 80 ms. :class:`ProcessSegmenter`
+runs the same :class:`~bodypad.pipeline.segment.Segmenter` code in
+``SegmentConfig.processes`` worker processes, each owning some of the cameras
+(camera ``c`` in worker ``c % processes``): images go to them through shared
+memory, masks come back the same way, and the only thing the calling thread
+does meanwhile is wait on a pipe (GIL released).
+
+The masks are those of the in-process segmenter, bit for bit: each camera's
+state lives in one worker, which calls ``Segmenter.apply_one`` for it in frame
+order, exactly as the plain path does (``tests/segment/test_segment_proc.py``).
+
+Workers are plain ``python -m bodypad.pipeline.segment_proc`` subprocesses
+(not ``multiprocessing``, which re-imports the game's main script in each
+child); they load foreground extractors from installed plugins (the
+``bodypad`` entry points), so an extractor given to :func:`bodypad.open` as a
+plugin *object* cannot run in them: :func:`can_run_in_processes` says so and
+the pipeline then segments in-process. A worker exits when its pipe closes
+(the parent ended or :meth:`ProcessSegmenter.close` was called).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import pickle
+import struct
+import subprocess
+import sys
+import threading
+import traceback
+from multiprocessing import shared_memory
+from typing import Any, BinaryIO, Iterable, Sequence
+
+import numpy as np
+
+from bodypad.errors import BodypadError, BodypadInputError
+from bodypad.models.camera import Rig
+from bodypad.models.config.segment import SegmentConfig
+
+__all__ = ["ProcessSegmenter", "SegmentWorkerError", "can_run_in_processes"]
+
+log = logging.getLogger(__name__)
+
+_HEADER = struct.Struct("<Q")
+_INPUT_ERRORS = {cls.__name__: cls for cls in (BodypadInputError,)}
+
+
+class SegmentWorkerError(BodypadError):
+    """A segmentation worker process failed (it died, or raised something that is not bad input)."""
+
+
+def can_run_in_processes(config: SegmentConfig, registry: Any) -> bool:
+    """Whether ``config.method``'s extractor is the one a worker process would load (an installed plugin's)."""
+    if registry is None:
+        return True
+    from bodypad.plugins import make_plugin_manager
+
+    try:
+        mine = registry.foreground_factory(config.method)
+        theirs = make_plugin_manager().foreground_factory(config.method)
+    except BodypadError:
+        return False
+    return mine is theirs
+
+
+# --- framing: length-prefixed pickles over a pipe ------------------------------------------------
+
+def _send(f: BinaryIO, msg: Any) -> None:
+    data = pickle.dumps(msg, protocol=pickle.HIGHEST_PROTOCOL)
+    f.write(_HEADER.pack(len(data)))
+    f.write(data)
+    f.flush()
+
+
+def _recv(f: BinaryIO) -> Any:
+    head = f.read(_HEADER.size)
+    if len(head) < _HEADER.size:
+        raise EOFError("segmentation worker pipe closed")
+    (n,) = _HEADER.unpack(head)
+    data = f.read(n)
+    if len(data) < n:
+        raise EOFError("segmentation worker pipe closed mid-message")
+    return pickle.loads(data)
+
+
+def _error_payload(exc: BaseException) -> tuple:
+    if isinstance(exc, BodypadInputError):
+        return ("input", type(exc).__name__, exc.message, exc.file, exc.field, exc.expected, exc.got)
+    return ("other", type(exc).__name__, str(exc), "".join(traceback.format_exception(exc)))
+
+
+def _raise_payload(p: tuple) -> None:
+    if p[0] == "input":
+        _, name, message, file, field, expected, got = p
+        from bodypad import errors
+
+        cls = getattr(errors, name, BodypadInputError)
+        if not (isinstance(cls, type) and issubclass(cls, BodypadInputError)):
+            cls = BodypadInputError
+        raise cls(message, file=file, field=field, expected=expected, got=got)
+    _, name, message, tb = p
+    raise SegmentWorkerError(f"segmentation worker raised {name}: {message}\n{tb}")
+
+
+class _Buffer:
+    """One shared-memory array (the parent owns and unlinks it; a worker attaches by name)."""
+
+    def __init__(self, shape: tuple[int, ...], dtype: Any) -> None:
+        nbytes = int(np.prod(shape)) * np.dtype(dtype).itemsize
+        self.shm = shared_memory.SharedMemory(create=True, size=max(1, nbytes))
+        self.shape, self.dtype = tuple(shape), np.dtype(dtype)
+        self.array: np.ndarray = np.ndarray(self.shape, self.dtype, buffer=self.shm.buf)
+
+    @property
+    def spec(self) -> tuple[str, tuple[int, ...], str]:
+        return self.shm.name, self.shape, self.dtype.str
+
+    def release(self) -> None:
+        self.array = None  # type: ignore[assignment]
+        try:
+            self.shm.close()
+            self.shm.unlink()
+        except (FileNotFoundError, BufferError):
+            pass
+
+
+class _Worker:
+    def __init__(self, rig: Rig, config: SegmentConfig, cameras: list[int]) -> None:
+        env = dict(os.environ)
+        env.setdefault("OPENBLAS_NUM_THREADS", "1")
+        # The worker imports what this process imports (bodypad, its plugins, a test's temporary distribution).
+        env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p and os.path.exists(p))
+        self.cameras = cameras
+        self.proc = subprocess.Popen([sys.executable, "-m", "bodypad.pipeline.segment_proc"],
+                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, env=env, bufsize=0)
+        self.w: BinaryIO = self.proc.stdin  # type: ignore[assignment]
+        self.r: Any = _Reader(self.proc.stdout)  # type: ignore[arg-type]
+        _send(self.w, ("start", rig.model_dump_json(), config.model_dump_json(), cameras))
+
+    def send(self, msg: Any) -> None:
+        try:
+            _send(self.w, msg)
+        except (BrokenPipeError, OSError) as exc:
+            raise SegmentWorkerError(f"segmentation worker (cameras {self.cameras}) is gone: "
+                                     f"exit code {self.proc.poll()}") from exc
+
+    def reply(self) -> Any:
+        try:
+            kind, payload = _recv(self.r)
+        except (EOFError, OSError) as exc:
+            raise SegmentWorkerError(f"segmentation worker (cameras {self.cameras}) is gone: "
+                                     f"exit code {self.proc.poll()}") from exc
+        if kind == "err":
+            _raise_payload(payload)
+        return payload
+
+    def stop(self) -> None:
+        try:
+            self.w.close()
+        except OSError:
+            pass
+        try:
+            self.proc.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            self.proc.wait(timeout=5.0)
+        try:
+            self.r.f.close()
+        except OSError:
+            pass
+
+
+class ProcessSegmenter:
+    """:class:`~bodypad.pipeline.segment.Segmenter`'s interface, its per-camera work in worker processes.
+
+    Parameters
+    ----------
+    rig:
+        The cameras, in the order images are given to :meth:`apply`.
+    config:
+        The stage's settings (``config.processes`` workers; at least 1, at most one per camera).
+
+    Not thread-safe: one thread calls it (the pad's segmentation thread).
+    :meth:`close` stops the workers; the object cannot be used after it.
+    """
+
+    def __init__(self, rig: Rig, config: SegmentConfig | None = None, *, processes: int | None = None) -> None:
+        self.config = config if config is not None else SegmentConfig()
+        self.rig = rig
+        n = len(rig.cameras)
+        if processes is None:
+            from bodypad.pipeline.run import default_processes
+
+            processes = default_processes(n, self.config.processes)
+        p = max(1, min(n, int(processes)))
+        self.processes = p
+        self.frame = 0
+        self._frozen = False
+        self._closed = False
+        self._lock = threading.Lock()
+        self._images: dict[int, _Buffer] = {}
+        self._masks: dict[int, _Buffer] = {}
+        self._split = [[c for c in range(n) if c % p == k] for k in range(p)]
+        self._owner = {c: k for k in range(p) for c in self._split[k]}
+        self._started: list[_Worker] | None = None
+
+    @property
+    def _workers(self) -> list[_Worker]:
+        """The worker processes, started on first use (~0.3 s: imports, plugins, the Segmenter)."""
+        if self._started is None:
+            self._check_open()
+            started: list[_Worker] = []
+            try:
+                for cams in self._split:
+                    started.append(_Worker(self.rig, self.config, cams))
+                for w in started:
+                    w.reply()  # "ready": the worker built its Segmenter
+            except BaseException:
+                for w in started:
+                    w.stop()
+                raise
+            self._started = started
+            if self._frozen:
+                self._broadcast(("freeze", True))
+        return self._started
+
+    # --- Segmenter's interface ----------------------------------------------------------------
+
+    @property
+    def frozen(self) -> bool:
+        return self._frozen
+
+    def freeze(self, flag: bool = True) -> None:
+        """Stop (``True``) or resume (``False``) learning the background, in every worker."""
+        self._frozen = bool(flag)
+        if self._started is not None:
+            self._broadcast(("freeze", bool(flag)))
+
+    def relearn(self) -> None:
+        """Forget every background model (see ``Segmenter.relearn``)."""
+        if self._started is not None:  # workers not started yet have learnt nothing
+            self._broadcast(("relearn",))
+
+    def prime(self, framesets: Iterable[Sequence[np.ndarray | None]]) -> int:
+        """See ``Segmenter.prime``: each worker is given its own cameras' images of the sample."""
+        sets = [list(fs) for fs in framesets]
+        for fs in sets:
+            self._check_count(fs)
+        self._check_open()
+        for w in self._workers:
+            w.send(("prime", [[img if c in w.cameras else None for c, img in enumerate(fs)] for fs in sets]))
+        out = [w.reply() for w in self._workers]
+        return int(out[0]) if out else 0
+
+    def path_counts(self, c: int) -> dict[str, int]:
+        """How camera ``c``'s frames were detected (see ``Segmenter.path_counts``)."""
+        self._check_camera(c)
+        self._check_open()
+        w = self._workers[self._owner[c]]
+        w.send(("counts", c))
+        return dict(w.reply())
+
+    def apply(self, images: Sequence[np.ndarray | None], *, run: Any = None) -> list[np.ndarray | None]:
+        """One frame set → masks, as ``Segmenter.apply`` (``run`` is ignored: the workers are the parallelism)."""
+        self._check_count(images)
+        self._check_open()
+        jobs: dict[int, list[tuple[int, tuple, tuple]]] = {k: [] for k in range(self.processes)}
+        for c, img in enumerate(images):
+            if img is None:
+                continue
+            self._check_image(c, img)
+            buf = self._buffer(self._images, c, img.shape, np.uint8)
+            np.copyto(buf.array, img)
+            mbuf = self._buffer(self._masks, c, img.shape[:2], np.uint8)
+            jobs[self._owner[c]].append((c, buf.spec, mbuf.spec))
+        busy = [k for k, js in jobs.items() if js]
+        for k in busy:
+            self._workers[k].send(("apply", jobs[k]))
+        error: BaseException | None = None
+        for k in busy:  # every worker answers before anything is raised: the protocol stays in step
+            try:
+                self._workers[k].reply()
+            except BaseException as exc:  # noqa: BLE001 - re-raised below
+                error = error or exc
+        if error is not None:
+            raise error
+        out: list[np.ndarray | None] = [None] * len(images)
+        for k in busy:
+            for c, _, _ in jobs[k]:
+                out[c] = self._masks[c].array > 0
+        self.frame += 1
+        return out
+
+    def apply_one(self, c: int, image: np.ndarray, roi: tuple[float, float, float, float] | None = None) -> np.ndarray:
+        """One camera's image → its mask (see ``Segmenter.apply_one``)."""
+        self._check_camera(c)
+        self._check_open()
+        self._check_image(c, image)
+        buf = self._buffer(self._images, c, image.shape, np.uint8)
+        np.copyto(buf.array, image)
+        mbuf = self._buffer(self._masks, c, image.shape[:2], np.uint8)
+        w = self._workers[self._owner[c]]
+        w.send(("apply_one", c, buf.spec, mbuf.spec, roi))
+        w.reply()
+        return mbuf.array > 0
+
+    def close(self) -> None:
+        """Stop the workers and free the shared memory (idempotent)."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+        for w in self._started or []:
+            w.stop()
+        self._started = []
+        for b in list(self._images.values()) + list(self._masks.values()):
+            b.release()
+        self._images.clear()
+        self._masks.clear()
+
+    def __del__(self) -> None:  # pragma: no cover - best effort at interpreter exit
+        try:
+            self.close()
+        except Exception:
+            pass
+
+    # --- helpers --------------------------------------------------------------------------------
+
+    def _broadcast(self, msg: Any) -> None:
+        self._check_open()
+        for w in self._workers:
+            w.send(msg)
+        for w in self._workers:
+            w.reply()
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise SegmentWorkerError("the process segmenter is closed")
+
+    def _check_count(self, images: Sequence[Any]) -> None:
+        from bodypad.pipeline.segment import check_image_count
+
+        check_image_count(images, len(self.rig.cameras))
+
+    def _check_camera(self, c: int) -> None:
+        if not 0 <= c < len(self.rig.cameras):
+            raise BodypadInputError("camera index out of range", field="c",
+                                    expected=f"0..{len(self.rig.cameras) - 1}", got=str(c))
+
+    @staticmethod
+    def _check_image(c: int, img: Any) -> None:
+        from bodypad.pipeline.segment import check_image
+
+        check_image(c, img)
+
+    @staticmethod
+    def _buffer(table: dict[int, _Buffer], c: int, shape: tuple[int, ...], dtype: Any) -> _Buffer:
+        b = table.get(c)
+        if b is None or b.shape != tuple(shape):
+            if b is not None:
+                b.release()
+            b = table[c] = _Buffer(tuple(shape), dtype)
+        return b
+
+
+# --- the worker ------------------------------------------------------------------------------------
+
+def _attach(cache: dict[str, Any], spec: tuple[str, tuple[int, ...], str]) -> np.ndarray:
+    name, shape, dtype = spec
+    hit = cache.get(name)
+    if hit is None:
+        shm = shared_memory.SharedMemory(name=name)
+        try:  # the parent owns the segment: this process must not unlink it when it exits (Python < 3.13)
+            from multiprocessing import resource_tracker
+
+            resource_tracker.unregister(shm._name, "shared_memory")  # type: ignore[attr-defined]
+        except Exception:  # pragma: no cover
+            pass
+        hit = cache[name] = (shm, np.ndarray(shape, np.dtype(dtype), buffer=shm.buf))
+    return hit[1]
+
+
+def _serve(r: BinaryIO, w: BinaryIO) -> None:
+    from bodypad.pipeline.segment import Segmenter
+
+    kind, rig_json, config_json, cameras = _recv(r)
+    assert kind == "start"
+    try:
+        seg = Segmenter(Rig.model_validate_json(rig_json), SegmentConfig.model_validate_json(config_json))
+    except BaseException as exc:  # noqa: BLE001 - reported to the parent
+        _send(w, ("err", _error_payload(exc)))
+        return
+    _send(w, ("ok", "ready"))
+    cache: dict[str, Any] = {}
+    while True:
+        try:
+            msg = _recv(r)
+        except EOFError:
+            return
+        try:
+            op = msg[0]
+            if op == "apply":
+                for c, ispec, mspec in msg[1]:
+                    np.copyto(_attach(cache, mspec), seg.apply_one(c, _attach(cache, ispec)), casting="unsafe")
+                seg.frame += 1
+                out: Any = None
+            elif op == "apply_one":
+                _, c, ispec, mspec, roi = msg
+                np.copyto(_attach(cache, mspec), seg.apply_one(c, _attach(cache, ispec), roi), casting="unsafe")
+                out = None
+            elif op == "freeze":
+                seg.freeze(msg[1])
+                out = None
+            elif op == "relearn":
+                seg.relearn()
+                out = None
+            elif op == "prime":
+                out = seg.prime(msg[1])
+            elif op == "counts":
+                out = seg.path_counts(msg[1])
+            else:
+                raise ValueError(f"unknown message {op!r}")
+            _send(w, ("ok", out))
+        except BaseException as exc:  # noqa: BLE001 - reported to the parent, the worker goes on
+            _send(w, ("err", _error_payload(exc)))
+
+
+def main() -> None:
+    # The pipe is fd 0 / a private copy of fd 1; anything else printed goes to stderr.
+    r = os.fdopen(0, "rb", buffering=0)
+    w = os.fdopen(os.dup(1), "wb", buffering=0)
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
+    _serve(_Reader(r), w)  # type: ignore[arg-type]
+
+
+class _Reader:
+    """Unbuffered pipe reads that return exactly ``n`` bytes (or fewer only at end of file)."""
+
+    def __init__(self, f: BinaryIO) -> None:
+        self.f = f
+
+    def read(self, n: int) -> bytes:
+        parts, got = [], 0
+        while got < n:
+            chunk = self.f.read(n - got)
+            if not chunk:
+                break
+            parts.append(chunk)
+            got += len(chunk)
+        return b"".join(parts)
+
+
+if __name__ == "__main__":
+    main()

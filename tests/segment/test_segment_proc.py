@@ -1,0 +1,170 @@
+"""Segmentation in worker processes (bodypad.pipeline.segment_proc): the plain segmenter's masks, bit for bit,
+clear errors, and workers that go away with their owner."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bodypad.errors import BodypadInputError
+from bodypad.models.config.segment import SegmentConfig
+from bodypad.pipeline.segment import Segmenter
+from bodypad.pipeline.segment_proc import ProcessSegmenter, SegmentWorkerError, can_run_in_processes
+
+
+@pytest.fixture(scope="module")
+def frames():
+    from bodypad.synthetic import World
+
+    world = World("woman", motion="commands", cameras=3, size=(160, 120), seed=3, seconds=3.0)
+    return world, [list(world.frame(i)) for i in range(world.n_frames)]
+
+
+@pytest.fixture
+def proc(frames):
+    world, _ = frames
+    ps = ProcessSegmenter(world.rig, SegmentConfig(), processes=2)
+    yield ps
+    ps.close()
+
+
+def test_worker_processes_give_the_plain_segmenters_masks_bit_for_bit(frames, proc):
+    world, sets = frames
+    plain = Segmenter(world.rig, SegmentConfig())
+    assert proc.processes == 2 and proc._split == [[0, 2], [1]]  # camera c in worker c % 2
+    seen = 0
+    for i, images in enumerate(sets):
+        if i == 40:  # a camera that delivers nothing for a frame, and the lifecycle calls, go through too
+            images = [images[0], None, images[2]]
+        if i == 50:
+            proc.freeze(True), plain.freeze(True)
+        if i == 60:
+            proc.freeze(False), plain.freeze(False)
+        a, b = proc.apply(images), plain.apply(images)
+        for x, y in zip(a, b, strict=True):
+            assert (x is None) == (y is None)
+            if x is not None:
+                assert x.dtype == bool and x.shape == (120, 160) and np.array_equal(x, y), f"frame {i}"
+                seen += int(x.sum())
+    assert seen > 1000  # a player was segmented, not an empty scene
+    assert proc.frame == plain.frame == len(sets)
+    assert [proc.path_counts(c) for c in range(3)] == [plain.path_counts(c) for c in range(3)]
+    proc.relearn(), plain.relearn()
+    for images in sets[:5]:
+        assert all(np.array_equal(x, y) for x, y in zip(proc.apply(images), plain.apply(images)))
+
+
+def test_bad_input_is_a_typed_error_naming_the_image_and_the_workers_go_on(frames, proc):
+    world, sets = frames
+    before = proc.apply(sets[0])
+    with pytest.raises(BodypadInputError, match=r"images\[1\].*\(H, W, 3\) uint8"):
+        proc.apply([sets[1][0], sets[1][1][..., 0], sets[1][2]])
+    with pytest.raises(BodypadInputError, match="wrong number of images"):
+        proc.apply(sets[1][:2])
+    with pytest.raises(BodypadInputError, match="camera index"):
+        proc.path_counts(7)
+    plain = Segmenter(world.rig, SegmentConfig())
+    plain.apply(sets[0])
+    assert all(np.array_equal(x, y) for x, y in zip(proc.apply(sets[1]), plain.apply(sets[1])))  # nothing lost
+    assert len(before) == 3
+
+
+def test_an_error_raised_in_a_worker_comes_back_with_its_type_and_fields():
+    from bodypad.errors import RigError
+    from bodypad.pipeline.segment_proc import _error_payload, _raise_payload
+
+    with pytest.raises(RigError) as e:
+        _raise_payload(_error_payload(RigError("bad", file="r.json", field="cam.k", expected="3x3", got="2x2")))
+    assert (e.value.file, e.value.field, e.value.expected, e.value.got) == ("r.json", "cam.k", "3x3", "2x2")
+    try:
+        raise KeyError("nope")
+    except KeyError as exc:
+        payload = _error_payload(exc)
+    with pytest.raises(SegmentWorkerError, match=r"(?s)raised KeyError: 'nope'.*Traceback"):
+        _raise_payload(payload)
+
+
+def test_a_camera_whose_image_size_changes_is_relearnt_in_its_worker(frames):
+    world, sets = frames
+    ps = ProcessSegmenter(world.rig, SegmentConfig(), processes=1)
+    try:
+        ps.apply(sets[0])
+        small = [im[:60, :80].copy() for im in sets[1]]
+        out = ps.apply(small)
+        assert [m.shape for m in out] == [(60, 80)] * 3
+    finally:
+        ps.close()
+
+
+def test_a_dead_worker_is_a_clear_error_and_close_stops_them_for_good(frames):
+    world, sets = frames
+    ps = ProcessSegmenter(world.rig, SegmentConfig(), processes=2)
+    ps.apply(sets[0])
+    procs = [w.proc for w in ps._started]
+    procs[1].kill()
+    procs[1].wait()
+    with pytest.raises(SegmentWorkerError, match=r"worker \(cameras \[1\]\) is gone"):
+        ps.apply(sets[1])
+    ps.close()
+    assert all(p.poll() is not None for p in procs)
+    with pytest.raises(SegmentWorkerError, match="closed"):
+        ps.apply(sets[2])
+    ps.close()  # idempotent
+
+
+def test_workers_start_on_first_use_only(frames):
+    world, _ = frames
+    ps = ProcessSegmenter(world.rig, SegmentConfig(), processes=2)
+    ps.freeze(True)   # remembered, sent when they start
+    assert ps._started is None and ps.frozen
+    ps.close()
+    assert ps._started == []
+
+
+def test_an_extractor_from_a_plugin_object_stays_in_process(frames):
+    from bodypad.hookspecs import hookimpl
+    from bodypad.models.config import PadConfig
+    from bodypad.pipeline.run import Pipeline
+    from bodypad.plugins import make_plugin_manager
+
+    world, sets = frames
+
+    class Everything:
+        def __init__(self, camera, config):
+            pass
+
+        def apply(self, image, *, learning_rate):
+            return np.full(image.shape[:2], 255, np.uint8)
+
+        def background(self):
+            return None
+
+        def reset(self):
+            pass
+
+    class Plugin:
+        @hookimpl
+        def bodypad_register_foreground(self, register):
+            register("everything", Everything)
+
+    reg = make_plugin_manager([Plugin()])
+    cfg = PadConfig.model_validate({"segment": {"method": "everything", "processes": 2}})
+    assert not can_run_in_processes(cfg.segment, reg)
+    assert can_run_in_processes(SegmentConfig(), make_plugin_manager())
+    pipe = Pipeline(world.rig, cfg, reg)
+    assert isinstance(pipe.segmenter, Segmenter)  # a worker process could not load it: in-process
+    assert all(m.all() for m in pipe.segment_images(sets[0]))
+    pipe.close()
+
+
+def test_default_processes_follow_the_config_the_cores_and_the_environment(monkeypatch):
+    from bodypad.pipeline import run
+
+    monkeypatch.delenv("BODYPAD_SEGMENT_PROCESSES", raising=False)
+    monkeypatch.setattr(run.os, "cpu_count", lambda: 2)
+    assert run.default_processes(4) == 2 and run.default_processes(1) == 1
+    assert run.default_processes(4, 0) == 0 and run.default_processes(4, 3) == 3
+    monkeypatch.setattr(run.os, "cpu_count", lambda: 1)
+    assert run.default_processes(4) == 0  # one core: a worker would only compete with the fitter
+    monkeypatch.setenv("BODYPAD_SEGMENT_PROCESSES", "1")
+    assert run.default_processes(4, 0) == 1
