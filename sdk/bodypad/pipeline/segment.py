@@ -178,13 +178,14 @@ class _View:
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))  # hidden pixels' noise
 
 
-def _hide(image: np.ndarray, background: np.ndarray, hidden: np.ndarray, rng: np.random.Generator | None) -> np.ndarray:
+def _hide(image: np.ndarray, background: np.ndarray, hidden: np.ndarray, rng: np.random.Generator | None,
+          sample: int = 1000) -> np.ndarray:
     """A copy of ``image`` whose ``hidden`` pixels show the background (what the model is taught there).
 
     With ``rng``, the background as the visible pixels show it on this frame:
     scaled by their per-channel brightness ratio to the background (the
     flicker the gain leaves) plus Gaussian noise of the scale of what is left
-    (robust estimates: medians, on at most ~4000 visible pixels). The bare
+    (robust estimates: medians, on ``sample`` to 2 × ``sample`` visible pixels). The bare
     background is the model's mean, with neither: taught it for minutes, a
     pixel's variance shrinks to MOG2's floor and the flicker there becomes
     foreground (a margin round a still player; docs/segmentation.md, *Long sessions*).
@@ -196,7 +197,7 @@ def _hide(image: np.ndarray, background: np.ndarray, hidden: np.ndarray, rng: np
     seen = np.flatnonzero(~hidden.ravel())
     bg_hidden = background[hidden].astype(np.float32)
     if len(seen) >= 50:
-        seen = seen[::max(1, len(seen) // 4000)]   # gather only the sample, not every visible pixel
+        seen = seen[::max(1, len(seen) // sample)]   # gather only the sample, not every visible pixel
         i_s = image.reshape(-1, image.shape[-1])[seen].astype(np.float32)
         b_s = background.reshape(-1, background.shape[-1])[seen].astype(np.float32)
         ratio = np.median(i_s / np.maximum(b_s, 1.0), axis=0)
@@ -462,7 +463,8 @@ class Segmenter:
                 a0, a1 = max(0, y0 - m), min(h, y1 + m)
                 near = cv2.dilate(v.last[a0:a1], d)[y0 - a0:y0 - a0 + (y1 - y0)] > 0
                 if near.any():
-                    teach = _hide(teach, v.background[y0:y1], near, v.rng if cfg.hidden_noise else None)  # type: ignore[index]
+                    teach = _hide(teach, v.background[y0:y1], near, v.rng if cfg.hidden_noise else None,  # type: ignore[index]
+                                  cfg.hidden_sample)
             v.extractor.apply_region(teach, 0, y0, learning_rate=lr)
             bg = v.extractor.background_region(0, y0, w, y1)   # the band's background moved a little
             if bg is not None and v.background is not None:
@@ -476,7 +478,8 @@ class Segmenter:
         teach = feed
         if v.last is not None and v.box is not None:
             protect = cv2.dilate(v.last, _disc(cfg.protect_px * scale)) > 0
-            teach = _hide(feed, v.background, protect, v.rng if cfg.hidden_noise else None)  # type: ignore[arg-type]
+            teach = _hide(feed, v.background, protect, v.rng if cfg.hidden_noise else None,  # type: ignore[arg-type]
+                          cfg.hidden_sample)
         v.extractor.apply(teach, learning_rate=min(1.0, rate * cfg.update_every))
         v.background_age = 10 ** 9
 

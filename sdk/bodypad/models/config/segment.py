@@ -147,7 +147,7 @@ class SegmentConfig(StrictModel):
                               description="Learning rate while the scene is empty (initial phase), per frame.")
     adapt_rate: float = Field(default=0.0005, ge=0, le=1,
                               description="Learning rate once a player is seen: slow, so a still player is not absorbed.")
-    update_every: int = Field(default=8, ge=1, le=100,
+    update_every: int = Field(default=16, ge=1, le=100,
                               description="After the learning phase, each pixel's model is updated every this many "
                                           "frames (at adapt_rate × this), from the frame with the player masked out "
                                           "(tiled models: one band of tile rows per frame); "
@@ -160,6 +160,9 @@ class SegmentConfig(StrictModel):
                                            "plus noise of the scale measured on the band's visible background, "
                                            "not the bare background (whose lack of noise shrinks their variance "
                                            "over minutes until the flicker there turns foreground).")
+    hidden_sample: int = Field(default=1000, ge=50, le=1_000_000,
+                               description="Visible pixels of a band (this many to twice as many) the hidden pixels' "
+                                           "brightness ratio and noise scale are estimated on (medians).")
     learn_frames: int = Field(default=25, ge=0,
                               description="Frames learnt at learn_rate before switching to adapt_rate.")
     gain_compensation: bool = Field(default=True,
