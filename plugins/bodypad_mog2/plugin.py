@@ -87,7 +87,7 @@ class Mog2Extractor:
         t = self.tile
         out = np.zeros((h, w), np.uint8) if tiles is not None else np.empty((h, w), np.uint8)
         rate = float(learning_rate)
-        list(self._tiles(x0, y0, x0 + w, y0 + h))[:1]  # checks the region is on the grid
+        next(self._tiles(x0, y0, x0 + w, y0 + h), None)  # checks the region is on the grid (before its first tile)
         r0, q0 = y0 // t, x0 // t
         rows, cols = -(-h // t), -(-w // t)
         todo = np.argwhere(tiles[:rows, :cols]) if tiles is not None else np.ndindex(rows, cols)

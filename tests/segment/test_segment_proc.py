@@ -87,11 +87,15 @@ def test_an_error_raised_in_a_worker_comes_back_with_its_type_and_fields():
 def test_a_camera_whose_image_size_changes_is_relearnt_in_its_worker(frames):
     world, sets = frames
     ps = ProcessSegmenter(world.rig, SegmentConfig(), processes=1)
+    plain = Segmenter(world.rig, SegmentConfig())
     try:
-        ps.apply(sets[0])
-        small = [im[:60, :80].copy() for im in sets[1]]
-        out = ps.apply(small)
-        assert [m.shape for m in out] == [(60, 80)] * 3
+        for k, images in enumerate(sets[:30]):
+            if k >= 10:  # from frame 10 on, camera 1 sends a quarter-size image (a new shared buffer)
+                images = [images[0], np.ascontiguousarray(images[1][:60, :80]), images[2]]
+            out, ref = ps.apply(images), plain.apply(images)
+            assert [m.shape for m in out] == [m.shape for m in ref]
+            assert all(np.array_equal(a, b) for a, b in zip(out, ref)), f"frame {k}"
+        assert out[1].shape == (60, 80)
     finally:
         ps.close()
 
@@ -168,3 +172,39 @@ def test_default_processes_follow_the_config_the_cores_and_the_environment(monke
     assert run.default_processes(4) == 0  # one core: a worker would only compete with the fitter
     monkeypatch.setenv("BODYPAD_SEGMENT_PROCESSES", "1")
     assert run.default_processes(4, 0) == 1
+
+
+def test_workers_exit_when_their_owner_dies_without_closing(tmp_path):
+    import os
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "owner.py"
+    script.write_text(
+        "import os, sys\n"
+        "from bodypad.synthetic import World\n"
+        "from bodypad.models.config.segment import SegmentConfig\n"
+        "from bodypad.pipeline.segment_proc import ProcessSegmenter\n"
+        "w = World('man', motion='commands', cameras=2, size=(80, 60), seconds=0.2)\n"
+        "ps = ProcessSegmenter(w.rig, SegmentConfig(), processes=2)\n"
+        "ps.apply(list(w.frame(0)))\n"
+        "print(' '.join(str(x.proc.pid) for x in ps._started), flush=True)\n"
+        "os._exit(0)\n")  # no close(), no atexit: as if the game crashed
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120,
+                         env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    assert out.returncode == 0, out.stderr
+    pids = [int(p) for p in out.stdout.split()]
+    assert len(pids) == 2
+
+    def alive(pid):
+        try:
+            with open(f"/proc/{pid}/status", encoding="ascii") as f:
+                return "zombie" not in f.read()
+        except OSError:
+            return False
+
+    deadline = time.monotonic() + 20
+    while any(alive(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(alive(p) for p in pids), "a segmentation worker outlived its owner"

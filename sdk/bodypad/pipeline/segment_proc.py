@@ -373,9 +373,21 @@ class ProcessSegmenter:
 
 # --- the worker ------------------------------------------------------------------------------------
 
-def _attach(cache: dict[str, Any], spec: tuple[str, tuple[int, ...], str]) -> np.ndarray:
+def _attach(cache: dict[Any, Any], key: Any, spec: tuple[str, tuple[int, ...], str]) -> np.ndarray:
+    """The shared array ``spec`` names, attached once; a new one under the same ``key`` (a camera's image
+    or mask, after its size changed) replaces and closes the old one."""
     name, shape, dtype = spec
-    hit = cache.get(name)
+    hit = cache.get(key)
+    if hit is not None and hit[0].name != name:
+        old = cache.pop(key)
+        del hit
+        old_shm = old[0]
+        del old
+        try:
+            old_shm.close()
+        except BufferError:  # pragma: no cover - a view still alive; the mapping goes with the process
+            pass
+        hit = None
     if hit is None:
         shm = shared_memory.SharedMemory(name=name)
         try:  # the parent owns the segment: this process must not unlink it when it exits (Python < 3.13)
@@ -384,7 +396,7 @@ def _attach(cache: dict[str, Any], spec: tuple[str, tuple[int, ...], str]) -> np
             resource_tracker.unregister(shm._name, "shared_memory")  # type: ignore[attr-defined]
         except Exception:  # pragma: no cover
             pass
-        hit = cache[name] = (shm, np.ndarray(shape, np.dtype(dtype), buffer=shm.buf))
+        hit = cache[key] = (shm, np.ndarray(shape, np.dtype(dtype), buffer=shm.buf))
     return hit[1]
 
 
@@ -399,7 +411,7 @@ def _serve(r: BinaryIO, w: BinaryIO) -> None:
         _send(w, ("err", _error_payload(exc)))
         return
     _send(w, ("ok", "ready"))
-    cache: dict[str, Any] = {}
+    cache: dict[Any, Any] = {}
     while True:
         try:
             msg = _recv(r)
@@ -409,12 +421,16 @@ def _serve(r: BinaryIO, w: BinaryIO) -> None:
             op = msg[0]
             if op == "apply":
                 for c, ispec, mspec in msg[1]:
-                    np.copyto(_attach(cache, mspec), seg.apply_one(c, _attach(cache, ispec)), casting="unsafe")
+                    image = _attach(cache, ("image", c), ispec)
+                    np.copyto(_attach(cache, ("mask", c), mspec), seg.apply_one(c, image), casting="unsafe")
+                    del image
                 seg.frame += 1
                 out: Any = None
             elif op == "apply_one":
                 _, c, ispec, mspec, roi = msg
-                np.copyto(_attach(cache, mspec), seg.apply_one(c, _attach(cache, ispec), roi), casting="unsafe")
+                image = _attach(cache, ("image", c), ispec)
+                np.copyto(_attach(cache, ("mask", c), mspec), seg.apply_one(c, image, roi), casting="unsafe")
+                del image
                 out = None
             elif op == "freeze":
                 seg.freeze(msg[1])
