@@ -137,3 +137,23 @@ def test_a_misplaced_hand_returns_to_its_forearm(release: float) -> None:
         assert err < 0.08, err
     else:
         assert err > 0.15, err   # the old rule keeps it off: the test can tell the two apart
+
+
+def test_a_finer_grid_is_fitted_at_the_20mm_density_and_every_voxel_is_labelled() -> None:
+    from bodypad.models.grid import VoxelGridSpec
+
+    fine = VoxelGridSpec(lo=GRID.lo, hi=GRID.hi, voxel_m=0.01)
+    tr = Tracker(FitConfig(), fine)
+    keep = tr._subset(80_000)
+    assert keep is not None and len(keep) == 10_000  # (10 / 20)³ of the voxels
+    assert np.all(np.diff(keep) > 0) and keep[-1] < 80_000  # sorted, distinct, in range
+    assert Tracker(FitConfig(), GRID)._subset(30_000) is None  # at 20 mm: every voxel (up to max_points)
+    assert Tracker(FitConfig(fit_voxel_m=0.0), fine)._subset(30_000) is None  # 0: every voxel
+    assert len(Tracker(FitConfig(), GRID)._subset(50_000)) == 40_000  # max_points still caps
+    # a hull carved at 10 mm: fitted on the subsample, labels for every voxel, the same skeleton
+    frames = [skeleton(**_arms(1.0))] * 5 + [skeleton(**_arms(1 - i / 10)) for i in range(11)]
+    for i, j in enumerate(frames):
+        hull = occupancy(j, grid=fine)
+        res = tr.update(hull, i * DT)
+    assert res.tracked and len(res.labels) == len(hull) and (res.labels >= 0).mean() > 0.9
+    assert np.linalg.norm(res.joints - frames[-1], axis=1).mean() < 0.05

@@ -22,6 +22,11 @@ class FitConfig(StrictModel):
 
     min_voxels: int = Field(default=200, ge=1, description="Fewer occupied voxels than this: no player (state 'empty').")
     max_points: int = Field(default=40000, ge=500, description="Hulls with more voxels are fitted on an even subsample of about this many (speed); every voxel is still labelled.")
+    fit_voxel_m: float = Field(default=0.02, ge=0, le=0.2,
+                               description="Hulls carved finer than this are fitted on a random subsample at about "
+                                           "this voxel size's density (a 10 mm hull on one voxel in 8), so the "
+                                           "fitter's cost does not grow with the grid; every voxel is still "
+                                           "labelled. 0 = every voxel (up to max_points).")
     # --- initialisation (METHOD §4, §5.2–5.3 init) ---
     min_stature_m: float = Field(default=1.0, gt=0, description="Initialise only when the voxel bounding box is at least this tall, metres.")
     max_stature_m: float = Field(default=2.3, gt=0, description="… and at most this tall, metres.")

@@ -131,12 +131,16 @@ class Tracker:
         return FitResult(True, joints, conf, labels, "tracked")
 
     def _subset(self, m: int) -> np.ndarray | None:
-        """Sorted indices of an even random subset of at most ``max_points`` of ``m`` voxels, or None (all).
+        """Sorted indices of an even random subset of at most ``max_points`` of ``m`` voxels, or None (all);
+        on a grid finer than ``fit_voxel_m``, of about that density (``m · (voxel / fit_voxel)³``).
 
         Random rather than strided: voxels come in grid order, so every k-th voxel
         would keep whole stripes of the grid and drop others.
         """
         n = self.config.max_points
+        fv, v = self.config.fit_voxel_m, float(self.grid.voxel_m)
+        if fv > 0 and v < fv:
+            n = min(n, max(self.config.min_voxels, int(np.ceil(m * (v / fv) ** 3))))
         if m <= n:
             return None
         rng = np.random.default_rng(self._frame)
