@@ -158,7 +158,9 @@ def run_demo(opts: DemoOptions, *, on_event: Callable[[str], None] | None = None
         if pipeline is None:
             # The synthetic world renders its images on this machine's cores, beside the pad's
             # two pipelined threads; a second segmentation thread then only contends for them
-            # (measured on 2 cores: the default session in 49.8 s with one, 57.8 s with two).
+            # (measured on 2 cores: the default session in 49.8 s with one, 57.8 s with two). This only
+            # matters with segment.processes = 0: by default the pad segments in worker processes
+            # (the session in 32.3 s against 43.6 s on threads, 16 Dec).
             from functools import partial
 
             from bodypad.pipeline.run import Pipeline

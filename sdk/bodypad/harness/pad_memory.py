@@ -25,7 +25,8 @@ Reported (MB, from ``/proc/self/status``):
 
 The pad's segmentation worker processes (``segment.processes``) are counted
 with it (``pad_status_mb``: this process and its children), their own
-interpreters included; ``segment_workers`` says how many there were.
+interpreters included; ``children`` says how many processes were counted (the
+workers and, with shared memory, Python's resource tracker).
 """
 
 from __future__ import annotations
@@ -142,7 +143,7 @@ def measure(frames_path: str, *, voxel_m: float, sets: int, warm_sets: int, samp
         "rss_mb_end": end.get("VmRSS", 0.0),
         "file_mb_end": end.get("RssFile", 0.0),
         "hwm_mb": end.get("VmHWM", 0.0),
-        "segment_workers": int(warm.get("workers", 0)),
+        "children": int(warm.get("workers", 0)),
         "trace_anon_mb": [[i, round(a, 2)] for i, a in trace],
     }
 
