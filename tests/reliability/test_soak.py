@@ -17,6 +17,10 @@ def test_short_soak_run_keeps_threads_memory_and_camera_events_in_order():
     assert report["loops"] == 2 and report["frames"] == 2 * len(loop)
     assert checks["all_frames_processed"] and checks["threads_joined"], report["threads"]
     assert report["threads"]["while_open"] > report["threads"]["before"]  # the pad really ran its threads
+    from bodypad.pipeline.run import default_processes
+
+    assert report["segment_workers"]["while_open"] == default_processes(4), report["segment_workers"]
+    assert checks["workers_stopped"], report["segment_workers"]  # closing the pad stopped its worker processes
     assert checks["camera_events_as_expected"], (report["events"], report["expected"])
     assert report["expected"]["camera_lost"] == 2  # once per loop
     assert checks["no_events_overflow"]

@@ -38,7 +38,7 @@ import sys
 import time
 from typing import Any
 
-__all__ = ["proc_status_mb", "measure", "main"]
+__all__ = ["proc_status_mb", "pad_status_mb", "segment_worker_pids", "measure", "main"]
 
 
 def proc_status_mb() -> dict[str, float]:
@@ -66,6 +66,22 @@ def _child_pids() -> list[int]:
     except OSError:
         pass
     return pids
+
+
+def segment_worker_pids() -> list[int]:
+    """This process's live segmentation worker processes (``python -m bodypad.pipeline.segment_proc``)."""
+    out = []
+    for pid in _child_pids():
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                cmd = f.read().replace(b"\0", b" ")
+            with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+                zombie = f.read().rsplit(")", 1)[1].split()[0] == "Z"
+        except OSError:
+            continue
+        if b"bodypad.pipeline.segment_proc" in cmd and not zombie:
+            out.append(pid)
+    return out
 
 
 def pad_status_mb() -> dict[str, float]:

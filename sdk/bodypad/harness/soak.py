@@ -18,7 +18,9 @@ counted by type). Reported (JSON on stdout, progress on stderr):
   every loop fires exactly its Y-pose's "yes" and its bow's "exit", no more);
 - resident memory (``VmRSS``) after the first loop (warm-up: caches, LUTs,
   background models) and at the end → ``rss_growth_mb`` (must be < 10 MB);
-- threads before :func:`bodypad.open` and after :meth:`Pad.close` (must be equal);
+- threads before :func:`bodypad.open` and after :meth:`Pad.close` (must be equal), and the
+  pad's segmentation worker processes while open and after close (must be none);
+  resident memory counts the workers too;
 - event counts by type, and per loop; what each camera / player count should
   be from the loop's layout (``expected``), and false commands (commands
   fired on a frame whose scene has no player).
@@ -46,7 +48,13 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from bodypad.harness.bench import rss_mb
+from bodypad.harness.bench import rss_mb as _own_rss_mb
+from bodypad.harness.pad_memory import pad_status_mb, segment_worker_pids
+
+
+def rss_mb() -> float:
+    """Resident memory of this process and its children (the pad's segmentation workers), MB."""
+    return float(pad_status_mb().get("VmRSS", 0.0)) or _own_rss_mb()
 
 __all__ = ["SoakLoop", "build_loop", "run_soak", "rss_mb", "thread_count", "main", "RSS_LIMIT_MB"]
 
@@ -177,6 +185,7 @@ def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.02
 
     with bodypad.open(backend, config=config) as pad:
         threads_open = thread_count()
+        workers_open = 0  # the workers start with the first frame set: counted after the first loop
         next_report = progress_every
         while True:
             if pad.ended:
@@ -190,6 +199,7 @@ def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.02
                 take(pad.poll())
             if rss_warm is None and done >= L:
                 rss_warm = rss_mb()
+                workers_open = len(segment_worker_pids())
                 samples.append((done, rss_warm))
             if done >= next_report:
                 r = rss_mb()
@@ -204,6 +214,7 @@ def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.02
         state = pad.state
     time.sleep(0.2)
     threads_after = thread_count()
+    workers_after = len(segment_worker_pids())
     samples.append((done, rss_end))
     elapsed = time.perf_counter() - t0
     rss_warm = rss_warm if rss_warm is not None else rss_end
@@ -222,6 +233,7 @@ def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.02
     checks = {
         "rss_growth_lt_limit": bool(rss_end - rss_warm < RSS_LIMIT_MB),
         "threads_joined": threads_after == threads_before,
+        "workers_stopped": workers_after == 0,
         "all_frames_processed": done == loops * L,
         "camera_events_as_expected": all(counts[k] == expected[k] for k in ("camera_connected", "camera_lost")),
         "player_events_as_expected": all(counts[k] == expected[k] for k in ("player_entered", "player_left")),
@@ -239,6 +251,7 @@ def run_soak(frames: int, *, loop: SoakLoop | None = None, voxel_m: float = 0.02
                    "growth_after_warmup": round(rss_end - rss_warm, 2),
                    "samples": [(n, round(r, 1)) for n, r in samples]},
         "threads": {"before": threads_before, "while_open": threads_open, "after": threads_after},
+        "segment_workers": {"while_open": workers_open, "after": workers_after},
         "events": dict(sorted(counts.items())),
         "expected": expected,
         "commands_per_loop": [len(c) for c in loop_commands],
