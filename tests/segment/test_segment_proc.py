@@ -208,3 +208,22 @@ def test_workers_exit_when_their_owner_dies_without_closing(tmp_path):
     while any(alive(p) for p in pids) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(alive(p) for p in pids), "a segmentation worker outlived its owner"
+
+
+def test_ctrl_c_is_left_to_the_owner_the_workers_go_on(frames):
+    import os
+    import signal
+    import time
+
+    world, sets = frames
+    ps = ProcessSegmenter(world.rig, SegmentConfig(), processes=2)
+    plain = Segmenter(world.rig, SegmentConfig())
+    try:
+        ps.apply(sets[0]), plain.apply(sets[0])
+        for w in ps._started:
+            os.kill(w.proc.pid, signal.SIGINT)  # what a terminal's Ctrl-C sends to the whole process group
+        time.sleep(0.3)
+        assert all(w.proc.poll() is None for w in ps._started)
+        assert all(np.array_equal(a, b) for a, b in zip(ps.apply(sets[1]), plain.apply(sets[1])))
+    finally:
+        ps.close()

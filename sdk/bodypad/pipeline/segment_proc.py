@@ -450,6 +450,11 @@ def _serve(r: BinaryIO, w: BinaryIO) -> None:
 
 
 def main() -> None:
+    # Ctrl-C in a terminal reaches the whole process group: the worker leaves it to its owner (which
+    # stops it through the pipe, or by exiting) instead of dying mid-frame with a traceback.
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     # The pipe is fd 0 / a private copy of fd 1; anything else printed goes to stderr.
     r = os.fdopen(0, "rb", buffering=0)
     w = os.fdopen(os.dup(1), "wb", buffering=0)
