@@ -86,7 +86,7 @@ def segment_worker_pids() -> list[int]:
 
 def pad_status_mb() -> dict[str, float]:
     """:func:`proc_status_mb` of this process plus its children (the pad's segmentation worker
-    processes, ``bodypad.pipeline.segment_proc``): their memory is the pad's too. ``workers``: how many."""
+    processes, ``bodypad.pipeline.segment_proc``): their memory is the pad's too. ``children``: how many."""
     out = proc_status_mb()
     n = 0
     for pid in _child_pids():
@@ -99,7 +99,7 @@ def pad_status_mb() -> dict[str, float]:
             n += 1
         except OSError:
             continue
-    out["workers"] = float(n)
+    out["children"] = float(n)
     return out
 
 
@@ -159,7 +159,7 @@ def measure(frames_path: str, *, voxel_m: float, sets: int, warm_sets: int, samp
         "rss_mb_end": end.get("VmRSS", 0.0),
         "file_mb_end": end.get("RssFile", 0.0),
         "hwm_mb": end.get("VmHWM", 0.0),
-        "children": int(warm.get("workers", 0)),
+        "children": int(warm.get("children", 0)),
         "trace_anon_mb": [[i, round(a, 2)] for i, a in trace],
     }
 

@@ -28,7 +28,6 @@ the pipeline then segments in-process. A worker exits when its pipe closes
 
 from __future__ import annotations
 
-import logging
 import os
 import pickle
 import struct
@@ -44,13 +43,11 @@ import numpy as np
 from bodypad.errors import BodypadError, BodypadInputError
 from bodypad.models.camera import Rig
 from bodypad.models.config.segment import SegmentConfig
+from bodypad.pipeline.segment import Segmenter, check_image, check_image_count
 
 __all__ = ["ProcessSegmenter", "SegmentWorkerError", "can_run_in_processes"]
 
-log = logging.getLogger(__name__)
-
 _HEADER = struct.Struct("<Q")
-_INPUT_ERRORS = {cls.__name__: cls for cls in (BodypadInputError,)}
 
 
 class SegmentWorkerError(BodypadError):
@@ -274,13 +271,8 @@ class ProcessSegmenter:
         self._check_open()
         jobs: dict[int, list[tuple[int, tuple, tuple]]] = {k: [] for k in range(self.processes)}
         for c, img in enumerate(images):
-            if img is None:
-                continue
-            self._check_image(c, img)
-            buf = self._buffer(self._images, c, img.shape, np.uint8)
-            np.copyto(buf.array, img)
-            mbuf = self._buffer(self._masks, c, img.shape[:2], np.uint8)
-            jobs[self._owner[c]].append((c, buf.spec, mbuf.spec))
+            if img is not None:
+                jobs[self._owner[c]].append((c, *self._stage(c, img)))
         busy = [k for k, js in jobs.items() if js]
         for k in busy:
             self._workers[k].send(("apply", jobs[k]))
@@ -303,14 +295,11 @@ class ProcessSegmenter:
         """One camera's image → its mask (see ``Segmenter.apply_one``)."""
         self._check_camera(c)
         self._check_open()
-        self._check_image(c, image)
-        buf = self._buffer(self._images, c, image.shape, np.uint8)
-        np.copyto(buf.array, image)
-        mbuf = self._buffer(self._masks, c, image.shape[:2], np.uint8)
+        ispec, mspec = self._stage(c, image)
         w = self._workers[self._owner[c]]
-        w.send(("apply_one", c, buf.spec, mbuf.spec, roi))
+        w.send(("apply_one", c, ispec, mspec, roi))
         w.reply()
-        return mbuf.array > 0
+        return self._masks[c].array > 0
 
     def close(self) -> None:
         """Stop the workers and free the shared memory (idempotent)."""
@@ -346,20 +335,19 @@ class ProcessSegmenter:
             raise SegmentWorkerError("the process segmenter is closed")
 
     def _check_count(self, images: Sequence[Any]) -> None:
-        from bodypad.pipeline.segment import check_image_count
-
         check_image_count(images, len(self.rig.cameras))
+
+    def _stage(self, c: int, img: Any) -> tuple[tuple, tuple]:
+        """Check camera ``c``'s image, copy it into its shared buffer: (image spec, mask spec) for the worker."""
+        check_image(c, img)
+        buf = self._buffer(self._images, c, img.shape, np.uint8)
+        np.copyto(buf.array, img)
+        return buf.spec, self._buffer(self._masks, c, img.shape[:2], np.uint8).spec
 
     def _check_camera(self, c: int) -> None:
         if not 0 <= c < len(self.rig.cameras):
             raise BodypadInputError("camera index out of range", field="c",
                                     expected=f"0..{len(self.rig.cameras) - 1}", got=str(c))
-
-    @staticmethod
-    def _check_image(c: int, img: Any) -> None:
-        from bodypad.pipeline.segment import check_image
-
-        check_image(c, img)
 
     @staticmethod
     def _buffer(table: dict[int, _Buffer], c: int, shape: tuple[int, ...], dtype: Any) -> _Buffer:
@@ -401,8 +389,6 @@ def _attach(cache: dict[Any, Any], key: Any, spec: tuple[str, tuple[int, ...], s
 
 
 def _serve(r: BinaryIO, w: BinaryIO) -> None:
-    from bodypad.pipeline.segment import Segmenter
-
     kind, rig_json, config_json, cameras = _recv(r)
     assert kind == "start"
     try:
