@@ -32,7 +32,7 @@ def test_worker_processes_give_the_plain_segmenters_masks_bit_for_bit(frames, pr
     world, sets = frames
     plain = Segmenter(world.rig, SegmentConfig())
     assert proc.processes == 2 and proc._split == [[0, 2], [1]]  # camera c in worker c % 2
-    seen = 0
+    seen = shadowed = 0
     for i, images in enumerate(sets):
         if i == 40:  # a camera that delivers nothing for a frame, and the lifecycle calls, go through too
             images = [images[0], None, images[2]]
@@ -41,12 +41,18 @@ def test_worker_processes_give_the_plain_segmenters_masks_bit_for_bit(frames, pr
         if i == 60:
             proc.freeze(False), plain.freeze(False)
         a, b = proc.apply(images), plain.apply(images)
-        for x, y in zip(a, b, strict=True):
+        for c, (x, y) in enumerate(zip(a, b, strict=True)):
             assert (x is None) == (y is None)
             if x is not None:
                 assert x.dtype == bool and x.shape == (120, 160) and np.array_equal(x, y), f"frame {i}"
                 seen += int(x.sum())
+                sx, sy = proc.last_shadow(c), plain.last_shadow(c)  # the cross-view check's input too
+                assert (sx is None) == (sy is None), f"frame {i}"
+                if sx is not None:
+                    assert sx.dtype == bool and np.array_equal(sx, sy) and not (sx & x).any(), f"frame {i}"
+                    shadowed += int(sx.sum())
     assert seen > 1000  # a player was segmented, not an empty scene
+    assert shadowed > 100  # and his shadow removed
     assert proc.frame == plain.frame == len(sets)
     assert [proc.path_counts(c) for c in range(3)] == [plain.path_counts(c) for c in range(3)]
     proc.relearn(), plain.relearn()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
@@ -53,6 +54,15 @@ def test_player_found_shadow_and_distractor_dropped(registry):
     assert iou(mask, body) > 0.85
     assert np.count_nonzero(mask & shadow & ~body) < 0.02 * body.sum()
     assert not (mask & distractor).any()
+    removed = seg.last_shadow(0)  # what the shadow test took out, for the pipeline's cross-view check
+    assert removed is not None and removed.shape == body.shape and removed.dtype == bool
+    assert not (removed & mask).any() and (removed & shadow).sum() > 0.8 * (shadow & ~body).sum()
+    # the shadow and the blurred rim round the body and the shadow (the pre-blur mixes edge colours), nothing else
+    near = cv2.dilate((shadow | body).astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+    assert not (removed & ~near).any()
+    off = Segmenter(one_camera_rig(), SegmentConfig.model_validate({"shadow": {"cross_view": False}}), registry)
+    off.apply([bg])
+    assert off.last_shadow(0) is None  # not kept when nothing will use it
 
 
 def test_still_player_is_not_absorbed(registry):

@@ -112,6 +112,7 @@ class Carver:
         self._xor = [np.zeros((t.height, t.width), np.uint8) for t in self.lut.tables]
         self._chooser = PathChooser()
         self._last_voted = 0
+        self._rescue_stack: np.ndarray | None = None  # masks for rescue_shadows, allocated on first use
         self._mean_list = sum(len(t.voxels) for t in self.lut.tables) / max(1, self.lut.sentinel)
         self.stats = CarveStats(lut_build_s=self.lut.build_s, lut_mb=self.lut.mb)
         self.stats.state_mb = (self._count.nbytes + self._thr.nbytes + sum(s.nbytes for s in self._sync)
@@ -160,6 +161,87 @@ class Carver:
         self._chooser.observe(choice, dt, work, self.stats.frames, changed_pixels=changed, updates=updates)
         self._record(choice, dt, work)
         return self._hull(ids, views, sum(active))
+
+    def rescue_shadows(self, masks: list[np.ndarray | None], shadows: list[np.ndarray | None], *,
+                       band_px: float = 4.0, min_views: int = 2,
+                       min_height_m: float = 0.4) -> tuple[list[np.ndarray | None], int]:
+        """Cross-view check of the shadow test: give back shadow-removed pixels the other views see body behind.
+
+        A pixel of camera ``v`` that the shadow test removed (``shadows[v]``,
+        (H, W) bool, or None) and that lies within ``band_px`` (at 640 px width,
+        scaled; a disc) of ``v``'s mask is put back into the mask when some voxel on its
+        ray (one whose centre projects onto it) would be in the hull with
+        ``v``'s vote — with tolerance 0: every *other* camera that sees it
+        calls it foreground —, at least ``min_views`` other cameras vote for it, and its centre is at least ``min_height_m``
+        above the floor (world z). A dark limb over a bright floor has a
+        shadow's colour (the broad man's occluded knee, docs/segmentation.md);
+        a shadow lies on the floor, and what the other views support along its
+        ray is the fat three-view hull round the feet, low down (on the broad
+        man's session 90 % of such support was below 0.33 m, 90 % of the body's
+        above 0.53 m). All cameras are checked against the masks as given (the
+        order does not matter).
+
+        :return: (masks, pixels given back in all); a camera's mask is a new
+            array only where pixels were given back, the others are ``masks``' own.
+        """
+        ms = self._check(masks)
+        if len(shadows) != len(ms):
+            raise BodypadInputError("wrong number of shadow masks", field="shadows",
+                                    expected=f"{len(ms)} (one per camera, None = none)", got=str(len(shadows)))
+        todo = [c for c, (m, sh) in enumerate(zip(ms, shadows)) if m is not None and sh is not None]
+        out: list[np.ndarray | None] = list(masks)
+        if not todo:
+            return out, 0
+        active = tuple(m is not None for m in ms)
+        if active != self._active:
+            self._set_active(active)
+        lut = self.lut
+        near: dict[int, np.ndarray] = {}
+        for v in todo:
+            m = ms[v]
+            sh = np.asarray(shadows[v])
+            sh = sh if sh.dtype == np.bool_ else sh != 0
+            if sh.shape != m.shape:  # type: ignore[union-attr]
+                raise BodypadInputError(f"shadow mask of camera {self.cameras[v].name!r} has the wrong size",
+                                        field=f"shadows[{v}]", expected=f"shape {m.shape}", got=f"shape {sh.shape}")  # type: ignore[union-attr]
+            p = _near_mask(m, sh, band_px * lut.tables[v].width / 640.0)  # type: ignore[arg-type]
+            if len(p):
+                near[v] = p
+        if not near:
+            return out, 0
+        stack = self._rescue_stack
+        if stack is None:
+            stack = self._rescue_stack = np.zeros(lut.sentinel + 1, np.uint8)
+        for m, t in zip(ms, lut.tables):
+            part = stack[t.offset:t.offset + t.width * t.height]
+            if m is None:
+                part[:] = 0
+            else:
+                np.copyto(part, m.reshape(-1))
+        given = 0
+        for v, p in near.items():
+            t = lut.tables[v]
+            ids = _expand(t.indptr, t.voxels, p)
+            if len(ids) == 0:
+                continue
+            # votes of the other cameras, culled camera by camera (most of the rays' voxels are outside the
+            # body in the first other view already): kept are the voxels only this view's vote is missing for
+            need = np.maximum(self._thr.take(ids) - 1, min_views).astype(np.int8)
+            others = [c for c, mc in enumerate(ms) if mc is not None and c != v]
+            ok, _ = _cull(others, need, None, lambda c, sel: stack.take(
+                lut.pix[c].take(ids if sel is None else ids.take(sel))).view(np.int8))
+            if len(ok) and min_height_m > self.grid.lo[2]:
+                _, cen = lut.ijk_and_centres(ids.take(ok).astype(np.int64))
+                ok = ok[cen[:, 2] >= min_height_m]
+            if len(ok) == 0:
+                continue
+            ends = np.cumsum(t.indptr.take(p + 1) - t.indptr.take(p))  # the pixel each voxel's list entry is of
+            back = np.unique(p.take(np.searchsorted(ends, ok, side="right")))
+            new = np.array(masks[v], dtype=bool, copy=True)
+            new.reshape(-1)[back] = True
+            out[v] = new
+            given += len(back)
+        return out, given
 
     def reset(self) -> None:
         """Forget the incremental state (the next frame starts from empty masks)."""
@@ -336,6 +418,25 @@ class Carver:
             s.incremental_frames += 1
         elif path == "full":
             s.full_frames += 1
+
+
+def _near_mask(mask: np.ndarray, shadow: np.ndarray, band: float) -> np.ndarray:
+    """Flat indices of ``shadow`` pixels outside ``mask`` (uint8 0/1) within ``band`` px of it (a disc);
+    the mask is dilated only round the shadow pixels' box."""
+    x, y, bw, bh = cv2.boundingRect(shadow.view(np.uint8))
+    if bw == 0:
+        return np.zeros(0, np.int64)
+    h, w = mask.shape
+    r = max(1, int(round(band)))
+    x0, y0, x1, y1 = max(0, x - r), max(0, y - r), min(w, x + bw + r), min(h, y + bh + r)
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    crop = mask[y0:y1, x0:x1]
+    cand = cv2.bitwise_and(cv2.subtract(cv2.dilate(crop, k), crop), shadow[y0:y1, x0:x1].view(np.uint8))
+    pts = cv2.findNonZero(cand)
+    if pts is None:
+        return np.zeros(0, np.int64)
+    pts = pts.reshape(-1, 2)
+    return (pts[:, 1].astype(np.int64) + y0) * w + (pts[:, 0] + x0)
 
 
 def _expand(indptr: np.ndarray, voxels: np.ndarray, p: np.ndarray) -> np.ndarray:

@@ -77,6 +77,8 @@ class Segmented:
     fs: FrameSet
     masks: list[np.ndarray | None]
     ms: float
+    #: per camera the pixels the shadow test removed (for the cross-view check), or None
+    shadows: list[np.ndarray | None] | None = None
 
 
 class Pipeline:
@@ -142,7 +144,15 @@ class Pipeline:
         """Silhouettes of one frame set, the cameras on ``workers`` threads."""
         t0 = time.perf_counter()
         masks = self.segment_images(fs.images)
-        return Segmented(fs, masks, (time.perf_counter() - t0) * 1e3)
+        return Segmented(fs, masks, (time.perf_counter() - t0) * 1e3, self.last_shadows(len(masks)))
+
+    def last_shadows(self, n: int) -> list[np.ndarray | None] | None:
+        """The segmenter's shadow-removed pixels of its last frame set, per camera (None when the
+        cross-view check is off)."""
+        if not self.config.segment.shadow.cross_view:
+            return None
+        get = getattr(self.segmenter, "last_shadow", None)
+        return [get(c) for c in range(n)] if callable(get) else None
 
     def segment_images(self, images: Sequence[np.ndarray | None]) -> list[np.ndarray | None]:
         """Per camera an (H, W) bool mask (None where the image is None); the same as ``Segmenter.apply``."""
@@ -169,7 +179,7 @@ class Pipeline:
     def finish(self, seg: Segmented) -> FrameResult:
         """The stages after segmentation for a segmented frame set; stage times in ``timings_ms``."""
         fs = seg.fs
-        res = self.process_masks(fs.index, fs.t, seg.masks, arrival=fs.arrival)
+        res = self.process_masks(fs.index, fs.t, seg.masks, arrival=fs.arrival, shadows=seg.shadows)
         res.timings_ms = {"segment": seg.ms, **res.timings_ms}
         return res
 
@@ -177,9 +187,19 @@ class Pipeline:
         """Run every stage on one frame set; stage times in ``timings_ms``."""
         return self.finish(self.segment(fs))
 
-    def process_masks(self, index: int, t: float, masks: list, *, arrival: float = 0.0) -> FrameResult:
-        """The stages after segmentation, from given silhouettes (e.g. the synthetic world's true masks)."""
+    def process_masks(self, index: int, t: float, masks: list, *, arrival: float = 0.0,
+                      shadows: list | None = None) -> FrameResult:
+        """The stages after segmentation, from given silhouettes (e.g. the synthetic world's true masks).
+
+        ``shadows``: per camera the pixels the shadow test removed (``Segmenter.last_shadow``); with them,
+        the cross-view check (``Carver.rescue_shadows``, ``segment.shadow.cross_view*``) gives back those
+        the other views see body behind, before carving, and the result's masks are the checked ones."""
         t1 = time.perf_counter()
+        sc = self.config.segment.shadow
+        if shadows is not None and sc.cross_view:
+            masks, _ = self.carver.rescue_shadows(masks, shadows, band_px=sc.cross_view_band_px,
+                                                  min_views=sc.cross_view_min_views,
+                                                  min_height_m=sc.cross_view_min_height_m)
         hull = self.carver.carve(masks)
         t2 = time.perf_counter()
         note = getattr(self.interpreter, "note_views", None)  # commands held while a camera is away

@@ -170,6 +170,7 @@ class _View:
     background_age: int = 10 ** 9             # frames since it was read whole (10**9: read it now)
     gain: np.ndarray = field(default_factory=lambda: np.ones(3, np.float32))
     last: np.ndarray | None = None            # last player mask at the working size (uint8), None = none yet
+    shadow: np.ndarray | None = None          # last frame's shadow-rejected candidates (image size, bool), if kept
     box: Box | None = None                    # its bounding box (x0, y0, x1, y1), None = no player
     frame: int = 0                            # frames this view has processed
     since_full: int = 0                       # frames since the last whole-frame detection
@@ -293,6 +294,12 @@ class Segmenter:
                 self._views[c].background_age = 10 ** 9
         return n
 
+    def last_shadow(self, c: int) -> np.ndarray | None:
+        """Camera ``c``'s last frame: the foreground candidates the shadow test removed, (H, W) bool at the
+        image's size, or None (none, or ``shadow.cross_view`` off). The pipeline's cross-view check
+        (:func:`bodypad.pipeline.carve.shadow_rescue`) gives back those the other views see body behind."""
+        return self._views[c].shadow
+
     def path_counts(self, c: int) -> dict[str, int]:
         """How camera ``c``'s frames were detected: ``roi``, ``full`` (whole frame), ``redo`` (ROI, then whole)."""
         return dict(self._views[c].stats)
@@ -413,8 +420,9 @@ class Segmenter:
             v.gain = g
 
     def _detect(self, c: int, v: _View, work: np.ndarray, box: Box, rate: float, scale: float, *,
-                whole: bool, tiles: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Candidates → shadow test → cleanup and merging inside ``box``: (player mask crop, feed crop)."""
+                whole: bool, tiles: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Candidates → shadow test → cleanup and merging inside ``box``: (player mask crop, feed crop,
+        shadow-rejected candidates crop (bool) or None when the shadow test did not run)."""
         cfg = self.config
         x0, y0, x1, y1 = box
         feed = self._feed(v, work, box)
@@ -433,11 +441,12 @@ class Segmenter:
             v.relight = cfg.relight_frames + 1  # counted down at the end of this frame
             v.gain = np.ones(3, np.float32)
             v.background_age = 10 ** 9
+        sh = None
         if cfg.shadow.enabled and v.background is not None:
             sh = shadow_mask(feed, v.background[y0:y1, x0:x1], fg > 0, cfg.shadow)
             fg[sh] = 0
         prev = v.last[y0:y1, x0:x1] if v.last is not None else None  # continuity: regions continuing it seed too
-        return player_mask(fg, cfg.regions, scale, previous=prev), feed
+        return player_mask(fg, cfg.regions, scale, previous=prev), feed, sh
 
     def _teach_bands(self, v: _View, c: int, work: np.ndarray, rate: float, scale: float) -> None:
         """Selective update, one band of tile rows per frame: every row learns every ``update_every``
@@ -522,7 +531,7 @@ class Segmenter:
         box: Box | None = None
         if found is not None:
             box, tiles = found
-            mask, feed = self._detect(c, v, work, box, 0.0, scale, whole=False, tiles=tiles)
+            mask, feed, sh = self._detect(c, v, work, box, 0.0, scale, whole=False, tiles=tiles)
             if not mask.any() or near_inactive(mask, box, tiles, int(v.extractor.tile), (w, h),
                                                cfg.roi.edge_px * scale) \
                     or cv2.countNonZero(mask) > cfg.relight_fraction * mask.size:
@@ -533,7 +542,7 @@ class Segmenter:
                 v.since_full += 1
         if mask is None:
             box = whole_box
-            mask, feed = self._detect(c, v, work, box, detect_rate, scale, whole=True)
+            mask, feed, sh = self._detect(c, v, work, box, detect_rate, scale, whole=True)
             v.stats["full"] += 1
             v.since_full = 0
 
@@ -554,9 +563,39 @@ class Segmenter:
         full[y0:y1, x0:x1] = mask
         v.last = full
         v.box = bounding_box(mask, (x0, y0))
+        v.shadow = self._shadow_full(v, sh, mask, box, work) if cfg.shadow.cross_view else None
         if v.work != v.size:
             full = cv2.resize(full, v.size, interpolation=cv2.INTER_LINEAR)  # type: ignore[arg-type]
+            if v.shadow is not None:
+                v.shadow = cv2.resize(v.shadow.view(np.uint8), v.size, interpolation=cv2.INTER_NEAREST).view(np.bool_)  # type: ignore[arg-type]
+                v.shadow &= ~(full > 127)
         return full > 127
+
+    def _shadow_full(self, v: _View, sh: np.ndarray | None, mask: np.ndarray, box: Box,
+                     work: np.ndarray) -> np.ndarray | None:
+        """For the cross-view check: the shadow-removed candidates of ``box`` outside the player mask (cleanup
+        can close over some) whose own colour, before the pre-blur, is darker than the background by
+        ``shadow.cross_view_max_ratio`` — the pre-blur darkens the background next to a dark body, and the
+        shadow test removes that rim, which is not body —, as a whole-frame bool mask at the working size;
+        None if there are none."""
+        if sh is None or v.background is None:
+            return None
+        x0, y0, x1, y1 = box
+        ys, xs = np.nonzero(sh & (mask == 0))
+        if len(ys) == 0:
+            return None
+        ys, xs = ys + y0, xs + x0
+        i = work[ys, xs].astype(np.float32)
+        if self.config.gain_compensation:
+            i /= v.gain
+        b = v.background[ys, xs].astype(np.float32)
+        dark = (i * b).sum(axis=1) <= self.config.shadow.cross_view_max_ratio * np.maximum((b * b).sum(axis=1), 1.0)
+        if not dark.any():
+            return None
+        w, h = v.work  # type: ignore[misc]
+        full = np.zeros((h, w), bool)
+        full[ys[dark], xs[dark]] = True
+        return full
 
 
 def _disc(d: float) -> np.ndarray:

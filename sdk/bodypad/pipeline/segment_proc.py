@@ -205,6 +205,7 @@ class ProcessSegmenter:
         self._lock = threading.Lock()
         self._images: dict[int, _Buffer] = {}
         self._masks: dict[int, _Buffer] = {}
+        self._shadows: dict[int, np.ndarray | None] = {}
         self._split = [[c for c in range(n) if c % p == k] for k in range(p)]
         self._owner = {c: k for k in range(p) for c in self._split[k]}
         self._started: list[_Worker] | None = None
@@ -287,9 +288,20 @@ class ProcessSegmenter:
         out: list[np.ndarray | None] = [None] * len(images)
         for k in busy:
             for c, _, _ in jobs[k]:
-                out[c] = self._masks[c].array > 0
+                out[c] = self._read(c)
         self.frame += 1
         return out
+
+    def _read(self, c: int) -> np.ndarray:
+        """Camera ``c``'s mask from its buffer (bit 0), keeping the shadow-removed pixels (bit 1) for
+        :meth:`last_shadow`."""
+        a = self._masks[c].array
+        self._shadows[c] = ((a >> 1) & 1).view(np.bool_) if self.config.shadow.cross_view and a.max(initial=0) > 1 else None
+        return (a & 1).view(np.bool_)
+
+    def last_shadow(self, c: int) -> np.ndarray | None:
+        """As ``Segmenter.last_shadow``: camera ``c``'s shadow-removed pixels on its last frame, or None."""
+        return self._shadows.get(c)
 
     def apply_one(self, c: int, image: np.ndarray, roi: tuple[float, float, float, float] | None = None) -> np.ndarray:
         """One camera's image → its mask (see ``Segmenter.apply_one``)."""
@@ -299,7 +311,7 @@ class ProcessSegmenter:
         w = self._workers[self._owner[c]]
         w.send(("apply_one", c, ispec, mspec, roi))
         w.reply()
-        return self._masks[c].array > 0
+        return self._read(c)
 
     def close(self) -> None:
         """Stop the workers and free the shared memory (idempotent)."""
@@ -314,6 +326,7 @@ class ProcessSegmenter:
             b.release()
         self._images.clear()
         self._masks.clear()
+        self._shadows.clear()
 
     def __del__(self) -> None:  # pragma: no cover - best effort at interpreter exit
         try:
@@ -388,6 +401,14 @@ def _attach(cache: dict[Any, Any], key: Any, spec: tuple[str, tuple[int, ...], s
     return hit[1]
 
 
+def _write(buf: np.ndarray, seg: Segmenter, c: int, mask: np.ndarray) -> None:
+    """A camera's answer in its shared uint8 buffer: bit 0 the player mask, bit 1 the shadow-removed pixels."""
+    np.copyto(buf, mask, casting="unsafe")
+    sh = seg.last_shadow(c)
+    if sh is not None:
+        buf[sh] |= 2
+
+
 def _serve(r: BinaryIO, w: BinaryIO) -> None:
     kind, rig_json, config_json, cameras = _recv(r)
     assert kind == "start"
@@ -408,14 +429,14 @@ def _serve(r: BinaryIO, w: BinaryIO) -> None:
             if op == "apply":
                 for c, ispec, mspec in msg[1]:
                     image = _attach(cache, ("image", c), ispec)
-                    np.copyto(_attach(cache, ("mask", c), mspec), seg.apply_one(c, image), casting="unsafe")
+                    _write(_attach(cache, ("mask", c), mspec), seg, c, seg.apply_one(c, image))
                     del image
                 seg.frame += 1
                 out: Any = None
             elif op == "apply_one":
                 _, c, ispec, mspec, roi = msg
                 image = _attach(cache, ("image", c), ispec)
-                np.copyto(_attach(cache, ("mask", c), mspec), seg.apply_one(c, image, roi), casting="unsafe")
+                _write(_attach(cache, ("mask", c), mspec), seg, c, seg.apply_one(c, image, roi))
                 del image
                 out = None
             elif op == "freeze":

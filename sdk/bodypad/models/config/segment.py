@@ -33,6 +33,25 @@ class ShadowConfig(StrictModel):
                               description="Largest chromaticity distortion |I − aB| / |B| a shadow may have.")
     min_background: float = Field(default=20.0, ge=0.0, le=255.0,
                                   description="Background darker than this (|B| / √3, grey levels) is never shadow-tested.")
+    cross_view: bool = Field(default=True,
+                             description="Give back pixels the shadow test removed where the other views see "
+                                         "body along their ray (a dark limb over a bright floor has a shadow's "
+                                         "colour; a shadow on the floor has nothing behind it in the other views).")
+    cross_view_band_px: float = Field(default=4.0, ge=0, le=50,
+                                      description="Only shadow-removed pixels within this distance of the mask are "
+                                                  "checked, px (at 640×480; scales with the image).")
+    cross_view_min_views: int = Field(default=2, ge=1, le=100,
+                                      description="A pixel is given back only when at least this many other views "
+                                                  "see foreground at a point on its ray that every other view seeing "
+                                                  "it calls foreground.")
+    cross_view_max_ratio: float = Field(default=0.9, ge=0.0, le=1.2,
+                                        description="Only pixels whose own colour (before the pre-blur) has a "
+                                                    "brightness ratio to the background of at most this are checked "
+                                                    "(the blur darkens a background rim round a dark body).")
+    cross_view_min_height_m: float = Field(default=0.4, ge=0.0, le=3.0,
+                                           description="…and only at points at least this high above the floor, m "
+                                                       "(world z): a floor shadow's ray meets the other views' hull "
+                                                       "round the feet, low down.")
 
 
 class RegionConfig(StrictModel):
