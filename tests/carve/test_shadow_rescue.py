@@ -131,3 +131,16 @@ def test_the_pipeline_checks_before_carving_and_reports_the_checked_masks(scene,
     assert (back.sum() >= 0.8 * hole.sum()) if on else (res.masks[0] is cut[0])
     assert (len(res.hull) == len(whole.hull)) == on  # given back, the patch carves nothing away
     pipe.close()
+
+
+def test_recordings_get_the_check_too(scene):
+    from bodypad.models.config.segment import ShadowConfig
+    from bodypad.pipeline.recording import RecordingStages
+
+    cams, carver, masks = scene
+    hole = _disc(cams[0], (0.5, 0.0, 1.2), 3) & masks[0]
+    cut, shadows = _cut(masks, 0, hole)
+    on = RecordingStages(carver, cams, consistent=False, shadow=ShadowConfig(cross_view_band_px=8.0))
+    off = RecordingStages(carver, cams, consistent=False, shadow=ShadowConfig(cross_view=False))
+    assert on(cut, shadows)[0][0][hole].mean() >= 0.8
+    assert off(cut, shadows)[0][0] is cut[0] and on(cut)[0][0] is cut[0]  # off, or no shadows given: as before

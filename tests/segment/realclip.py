@@ -106,8 +106,12 @@ def recording_masks(frames: list[list[np.ndarray]], rig: Rig, ids: list[int], *,
     carver = Carver(cams, default_grid(rig, CarveConfig()), CarveConfig())
     seg = RecordingSegmenter(rig, SegmentConfig.for_recording())
     prime_from_clip(seg, carver, cams, frames[::step], passes=passes)
-    stages = RecordingStages(carver, cams)
-    return [stages(seg.apply(frames[i]))[0] for i in ids]
+    stages = RecordingStages(carver, cams, shadow=seg.config.shadow)
+    out = []
+    for i in ids:
+        m = seg.apply(frames[i])
+        out.append(stages(m, [seg.last_shadow(c) for c in range(len(m))])[0])  # with the cross-view check
+    return out
 
 
 def score(masks_per_frame: list[list[np.ndarray]], rig: Rig, ref: np.ndarray, frames: list[int]) -> dict:

@@ -166,11 +166,12 @@ def track(calibration: Path, videos: list[Path], *, config: Any = None, grammar:
             del sample
             log.info("clip background from %d frame sets (every %d), %d pass(es) outside the player's hull",
                      info["frames"], step, info["passes"])
-        stages = RecordingStages(pipe.carver, pipe.cameras)
+        stages = RecordingStages(pipe.carver, pipe.cameras, shadow=cfg.segment.shadow)
         n_frames = int(getattr(backend, "n_frames", 0) or 0)
         at = overlay_frame if overlay_frame is not None else n_frames // 2
         for fs in backend:
-            masks, body = stages(pipe.segmenter.apply(list(fs.images)))
+            masks = pipe.segmenter.apply(list(fs.images))
+            masks, body = stages(masks, [pipe.segmenter.last_shadow(c) for c in range(len(masks))])
             fit = pipe.tracker.update(body, fs.t)
             pose, events = interp.update(fit, fs.t, fs.index)
             if overlay is not None and fs.index == at:

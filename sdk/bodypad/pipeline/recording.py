@@ -100,19 +100,31 @@ def prime_from_clip(segmenter: Segmenter, carver: Any, cameras: Any, framesets: 
 
 
 class RecordingStages:
-    """Per frame of a recording: masks → hull → the player's part → masks that agree with it.
+    """Per frame of a recording: masks → (the cross-view shadow check) → hull → the player's part → masks
+    that agree with it.
 
     ``consistent``: replace each mask by its pixels inside the kept hull's projection.
+    ``shadow``: a :class:`ShadowConfig` whose ``cross_view*`` settings the check uses when the call is
+    given the segmenter's shadow-removed pixels (``Segmenter.last_shadow``); None = its defaults.
     """
 
     def __init__(self, carver: Any, cameras: Any, *, consistent: bool = True, attach_m: float = 0.15,
-                 max_jump_m: float = 0.5) -> None:
+                 max_jump_m: float = 0.5, shadow: Any = None) -> None:
+        from bodypad.models.config.segment import ShadowConfig
+
         self.carver = carver
         self.cameras = cameras
         self.consistent = consistent
+        self.shadow = shadow if shadow is not None else ShadowConfig()
         self.select = BodySelector(carver.grid.shape, attach_m=attach_m, max_jump_m=max_jump_m)
 
-    def __call__(self, masks: list[np.ndarray | None]) -> tuple[list[np.ndarray | None], Hull]:
+    def __call__(self, masks: list[np.ndarray | None],
+                 shadows: list[np.ndarray | None] | None = None) -> tuple[list[np.ndarray | None], Hull]:
+        sc = self.shadow
+        if shadows is not None and sc.cross_view:
+            masks, _ = self.carver.rescue_shadows(masks, shadows, band_px=sc.cross_view_band_px,
+                                                  min_views=sc.cross_view_min_views,
+                                                  min_height_m=sc.cross_view_min_height_m)
         hull = self.carver.carve(masks)
         body = self.select(hull)
         if not self.consistent:
@@ -142,10 +154,11 @@ def recording_masks(frames: Sequence[Sequence[np.ndarray]], rig: Any, ids: Seque
     carver = Carver(cams, default_grid(rig, CarveConfig()), CarveConfig())
     seg = RecordingSegmenter(rig, segment if segment is not None else SegmentConfig.for_recording(), registry)
     prime_from_clip(seg, carver, cams, list(frames[::step]), passes=passes)
-    stages = RecordingStages(carver, cams)
+    stages = RecordingStages(carver, cams, shadow=seg.config.shadow)
     masks, hulls = [], []
     for i in ids:
-        m, body = stages(seg.apply(list(frames[i])))
+        m = seg.apply(list(frames[i]))
+        m, body = stages(m, [seg.last_shadow(c) for c in range(len(m))])
         masks.append(m)
         hulls.append(body)
     return masks, hulls
