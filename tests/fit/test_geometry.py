@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import centroid, in_cylinder, in_sphere, kmeans2, line_fit_2d
+from bodypad.pipeline.fit.geometry import (axis_coords, centroid, in_cylinder, in_sphere, kmeans2, line_fit_2d, offsets,
+                                            sq_dist, sq_norms, take_rows)
 from bodypad.models.skeleton import JOINT_INDEX as J
 from bodypad.pipeline.fit.limbs import segment_dist2, two_bone, validate_roots
 
@@ -14,6 +15,32 @@ def test_sphere_and_cylinder_masks_select_the_right_points() -> None:
     assert in_sphere(pts, np.zeros(3), 0.1).tolist() == [True, True, False, False, False]
     cyl = in_cylinder(pts, np.zeros(3), np.array([0, 0, 1.0]), 0.1)
     assert cyl.tolist() == [True, True, False, True, False]
+
+
+def test_column_kernels_equal_the_plain_row_expressions_bit_for_bit() -> None:
+    # the helpers work a column at a time for speed; the fit's results must not move by a single bit
+    rng = np.random.default_rng(7)
+    for n in (0, 1, 2, 3, 5, 17, 1000, 20011):
+        scale = rng.choice([0.01, 1.0, 3.0])
+        pts = rng.normal(size=(n, 3)) * scale + rng.normal(size=3)
+        c, b = rng.normal(size=3) * scale, rng.normal(size=3)
+        axis = b / np.linalg.norm(b)
+        d = pts - c
+        dd = np.einsum("ij,ij->i", d, d)
+        assert np.array_equal(offsets(pts, c), d) and offsets(pts, c).flags.c_contiguous
+        assert np.array_equal(sq_norms(d), dd) and np.array_equal(sq_dist(pts, c), dd)
+        r = float(np.median(np.sqrt(dd))) if n else 1.0
+        assert np.array_equal(in_sphere(pts, c, r), dd <= r * r)
+        s, r2 = axis_coords(pts, c, axis)
+        assert np.array_equal(s, d @ axis) and np.array_equal(r2, dd - (d @ axis) ** 2)
+        ab = b - c
+        t = np.clip((d @ ab) / float(ab @ ab), 0.0, 1.0)
+        assert np.array_equal(segment_dist2(pts, c, b), dd - 2 * t * (d @ ab) + t * t * float(ab @ ab))
+        assert np.array_equal(segment_dist2(pts, c, c), dd)
+        mask = dd <= r * r
+        assert np.array_equal(take_rows(pts, mask), pts[mask])
+        if mask.any():
+            assert np.array_equal(centroid(pts, mask)[0], pts[mask].mean(axis=0))
 
 
 def test_centroid_of_nothing_is_none() -> None:

@@ -2,6 +2,13 @@
 
 Every function takes voxel centres as an (M, 3) float array (metres, world,
 z up) and returns boolean masks or points; no Python loops over voxels.
+
+Speed (the fitter runs these ~100 times a frame): numpy is slow on rows of
+three — ``pts - c`` and ``np.einsum("ij,ij->i", d, d)`` loop per row — and
+on boolean row selection, so the helpers work column by column
+(:func:`offsets`, :func:`sq_norms`, :func:`take_rows`). They compute the very
+same floating-point operations in the same order, so every result is bit
+for bit the one of the plain expressions (tests/fit/test_geometry.py).
 """
 
 from __future__ import annotations
@@ -9,11 +16,49 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
-    "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords", "line_fit_2d", "kmeans2",
-    "project_onto_plane", "perpendicular_in_plane", "angle_deg",
+    "offsets", "sq_norms", "sq_dist", "take_rows", "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords",
+    "line_fit_2d", "kmeans2", "project_onto_plane", "perpendicular_in_plane", "angle_deg",
 ]
 
 UP = np.array([0.0, 0.0, 1.0])
+
+
+def offsets(pts: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """(M, 3) C-ordered ``pts - origin``: the same values, filled a column at a time."""
+    d = np.empty((len(pts), 3))
+    for k in range(3):
+        np.subtract(pts[:, k], origin[k], out=d[:, k])
+    return d
+
+
+def _sq3(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """x² + z² + y² in that order, in place in ``x`` (which it returns) — the order in which
+    ``np.einsum("ij,ij->i", d, d)`` adds a row of three, so the sums are bit-identical."""
+    x *= x
+    z *= z
+    x += z
+    y *= y
+    x += y
+    return x
+
+
+def sq_norms(d: np.ndarray) -> np.ndarray:
+    """(M,) squared length of each row of (M, 3) ``d``; bit-identical to ``np.einsum("ij,ij->i", d, d)``."""
+    x, y, z = d[:, 0], d[:, 1], d[:, 2]
+    out = x * x
+    out += z * z
+    out += y * y
+    return out
+
+
+def sq_dist(pts: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """(M,) squared distance of each point to ``centre`` (3,): ``sq_norms(pts - centre)``."""
+    return _sq3(pts[:, 0] - centre[0], pts[:, 1] - centre[1], pts[:, 2] - centre[2])
+
+
+def take_rows(pts: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """``pts[mask]`` for a boolean row mask (the same rows, in order; ``take`` of the indices is faster)."""
+    return pts.take(np.flatnonzero(mask), axis=0)
 
 
 def unit(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
@@ -32,15 +77,15 @@ def angle_deg(a: np.ndarray, b: np.ndarray) -> float:
 
 def in_sphere(pts: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
     """(M,) bool: points within ``radius`` metres of ``centre`` (3,)."""
-    d = pts - centre
-    return np.einsum("ij,ij->i", d, d) <= radius * radius
+    return sq_dist(pts, centre) <= radius * radius
 
 
 def axis_coords(pts: np.ndarray, origin: np.ndarray, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Coordinates along a unit ``axis`` from ``origin``: (M,) along, (M,) squared distance from the axis."""
-    d = pts - origin
+    d = offsets(pts, origin)
     s = d @ axis
-    r2 = np.einsum("ij,ij->i", d, d) - s * s
+    r2 = sq_norms(d)
+    r2 -= s * s
     return s, r2
 
 
@@ -56,11 +101,11 @@ def in_cylinder(pts: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) ->
 
 def centroid(pts: np.ndarray, mask: np.ndarray | None = None) -> tuple[np.ndarray | None, int]:
     """Mean of the (masked) points (3,) and how many there were; (None, 0) when none."""
-    sel = pts if mask is None else pts[mask]
+    sel = pts if mask is None else take_rows(pts, mask)
     n = len(sel)
     if n == 0:
         return None, 0
-    return sel.mean(axis=0), n
+    return np.add.reduce(sel, axis=0) / n, n  # what sel.mean(axis=0) computes, without its overhead
 
 
 def line_fit_2d(xy: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -84,13 +129,13 @@ def kmeans2(pts: np.ndarray, seeds: np.ndarray, *, iterations: int = 8) -> tuple
     centres = np.asarray(seeds, dtype=np.float64).copy()
     lab = np.zeros(len(pts), dtype=np.int64)
     for _ in range(iterations):
-        d0 = np.einsum("ij,ij->i", pts - centres[0], pts - centres[0])
-        d1 = np.einsum("ij,ij->i", pts - centres[1], pts - centres[1])
+        d0 = sq_dist(pts, centres[0])
+        d1 = sq_dist(pts, centres[1])
         new = (d1 < d0).astype(np.int64)
         for k in (0, 1):
             m = new == k
             if m.any():
-                centres[k] = pts[m].mean(axis=0)
+                centres[k] = centroid(pts, m)[0]
         if np.array_equal(new, lab):
             lab = new
             break

@@ -10,7 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import axis_coords, centroid, in_sphere, kmeans2, project_onto_plane, unit
+from bodypad.pipeline.fit.geometry import (axis_coords, centroid, in_sphere, kmeans2, offsets, project_onto_plane,
+                                            sq_dist, sq_norms, take_rows, unit)
 
 __all__ = ["segment_dist2", "assign_to_limbs", "init_shoulder", "kmeans_roots", "validate_roots",
            "LimbFit", "fit_limb", "two_bone", "extremity"]
@@ -20,11 +21,19 @@ def segment_dist2(pts: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(M,) squared distance of each point to the segment a→b (3,)."""
     ab = b - a
     l2 = float(ab @ ab)
-    d = pts - a
+    d = offsets(pts, a)
+    out = sq_norms(d)
     if l2 < 1e-12:
-        return np.einsum("ij,ij->i", d, d)
-    t = np.clip((d @ ab) / l2, 0.0, 1.0)
-    return np.einsum("ij,ij->i", d, d) - 2 * t * (d @ ab) + t * t * l2
+        return out
+    s = d @ ab
+    t = np.clip(s / l2, 0.0, 1.0)
+    # dd − 2·t·s + t²·l2, the operations (and roundings) in the order of that expression
+    s *= 2 * t
+    out -= s
+    t *= t
+    t *= l2
+    out += t
+    return out
 
 
 def assign_to_limbs(pts: np.ndarray, chains: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -235,8 +244,7 @@ def _fit_limb_best(pts: np.ndarray, root: np.ndarray, r_out: np.ndarray, *, L1: 
     if prev_dirs is not None:
         ups.insert(0, (root + prev_dirs[0] * (0.5 * L1), sphere_margin * 0.5 * L1, prev_dirs[0]))
     if len(pts):
-        d = pts - root
-        far = pts[int(np.argmax(np.einsum("ij,ij->i", d, d)))]
+        far = pts[int(np.argmax(sq_dist(pts, root)))]
         fdir = unit(far - root, fallback=r_out)
         ups.append((root + fdir * (0.5 * L1), sphere_margin * 0.5 * L1, fdir))
     best, best_score = None, -1
@@ -252,10 +260,10 @@ def _fit_limb_best(pts: np.ndarray, root: np.ndarray, r_out: np.ndarray, *, L1: 
             los.append((mid + prev_dirs[1] * (0.5 * L2), sphere_margin * 0.5 * L2, prev_dirs[1]))
         los.append((mid + d_up * (0.5 * L2), sphere_margin * 0.5 * L2, d_up))
         if pool.any():
-            d = pts[pool] - mid
-            dd = np.einsum("ij,ij->i", d, d)
+            in_pool = take_rows(pts, pool)
+            dd = sq_dist(in_pool, mid)
             dd[dd > (L2 + 2 * R1) ** 2] = -1.0  # beyond the hand's reach: another part
-            far = pts[pool][int(np.argmax(dd))]
+            far = in_pool[int(np.argmax(dd))]
             fdir = unit(far - mid, fallback=d_up)
             los.append((mid + fdir * (0.5 * L2), sphere_margin * 0.5 * L2, fdir))
         for c2, rad2, fb2 in los:

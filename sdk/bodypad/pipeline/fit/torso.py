@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import axis_coords, centroid, in_sphere, line_fit_2d, unit
+from bodypad.pipeline.fit.geometry import axis_coords, centroid, in_sphere, line_fit_2d, offsets, take_rows, unit
 
 __all__ = [
     "mean_shift_cube", "track_head", "validate_head", "anchor_head_top", "refine_neck", "refine_torso_axis",
@@ -27,7 +27,7 @@ def mean_shift_cube(pts: np.ndarray, centre: np.ndarray, half: float, *, iterati
     c = np.asarray(centre, dtype=np.float64).copy()
     n = 0
     for _ in range(iterations):
-        m = np.all(np.abs(pts - c) <= half, axis=1)
+        m = _in_cube(pts, c, half)
         new, n = centroid(pts, m)
         if new is None:
             break
@@ -36,6 +36,14 @@ def mean_shift_cube(pts: np.ndarray, centre: np.ndarray, half: float, *, iterati
         if shift < tol:
             break
     return c, n
+
+
+def _in_cube(pts: np.ndarray, centre: np.ndarray, half: float) -> np.ndarray:
+    """(M,) bool: ``np.all(np.abs(pts - centre) <= half, axis=1)``, a column at a time."""
+    m = np.abs(pts[:, 0] - centre[0]) <= half
+    for k in (1, 2):
+        m &= np.abs(pts[:, k] - centre[k]) <= half
+    return m
 
 
 def track_head(pts: np.ndarray, free: np.ndarray, prev: np.ndarray, radius: float, prev_count: int, *,
@@ -111,9 +119,7 @@ def anchor_head_top(pts: np.ndarray, free: np.ndarray, head: np.ndarray, up: np.
     column's heights, searched within 2·radius of the head); 0.0 when the
     column has too few voxels.
     """
-    d = pts - head
-    h = d @ up
-    r2 = np.einsum("ij,ij->i", d, d) - h * h
+    h, r2 = axis_coords(pts, head, up)
     m = free & (r2 <= (column * radius) ** 2) & (h >= -radius) & (h <= 2.0 * radius)
     if int(m.sum()) < min_voxels:
         return 0.0
@@ -155,7 +161,7 @@ def torso_mask(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray, length:
                lateral: np.ndarray, half_width: float, half_depth: float, *,
                top_margin: float = 0.0, bottom_margin: float = 0.0) -> np.ndarray:
     """(M,) bool: inside the torso's elliptic cylinder (left-right half axis ``half_width``)."""
-    d = pts - neck
+    d = offsets(pts, neck)
     s = d @ axis_down
     u = d @ lateral
     fwd = np.cross(lateral, -axis_down)
@@ -178,7 +184,7 @@ def _projected(pts: np.ndarray, origin: np.ndarray, axis_down: np.ndarray) -> tu
     """Orthonormal basis (e1, e2) of the plane ⟂ axis and (N, 2) coordinates of ``pts`` in it."""
     e1 = unit(np.cross(axis_down, [1.0, 0.0, 0.0]) if abs(axis_down[0]) < 0.9 else np.cross(axis_down, [0.0, 1.0, 0.0]))
     e2 = np.cross(axis_down, e1)
-    d = pts - origin
+    d = offsets(pts, origin)
     return np.stack([e1, e2]), np.stack([d @ e1, d @ e2], axis=1)
 
 
@@ -199,7 +205,7 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
     s, r2 = axis_coords(pts, neck, axis_down)
     gate = free & (r2 <= gate_radius * gate_radius)
     up = gate & (s >= upper[0] * length) & (s <= upper[1] * length)
-    basis, xy = _projected(pts[up], neck, axis_down)
+    basis, xy = _projected(take_rows(pts, up), neck, axis_down)
     if len(xy) < 10:
         lat = prev_lateral if prev_lateral is not None else np.array([1.0, 0.0, 0.0])
         return TorsoShape(lat, None, None, 1.0)
@@ -208,7 +214,7 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
     if prev_lateral is not None and float(np.dot(lat, prev_lateral)) < 0:
         lat = -lat
     lo = gate & (s >= lower[0] * length) & (s <= lower[1] * length)
-    d = pts[lo] - neck
+    d = offsets(take_rows(pts, lo), neck)
     if len(d) < 10:
         return TorsoShape(lat, None, None, sd_along / max(sd_across, 1e-6))
     fwd = np.cross(lat, -axis_down)

@@ -19,7 +19,7 @@ from bodypad.models.grid import VoxelGridSpec
 from bodypad.models.skeleton import JOINT_NAMES
 from bodypad.pipeline.fit import limbs as lb
 from bodypad.pipeline.fit import torso as ts
-from bodypad.pipeline.fit.geometry import axis_coords, in_sphere, unit
+from bodypad.pipeline.fit.geometry import axis_coords, in_sphere, offsets, sq_dist, unit
 from bodypad.pipeline.fit.init import facing_from_feet, initial_guess
 from bodypad.pipeline.fit.model import LIMBS, PART_INDEX, BodyModel, J
 from bodypad.pipeline.types import FitResult, Hull
@@ -315,7 +315,7 @@ class Tracker:
             r, mname, e = LIMBS[name]
             sel = idx_free[owner == k]
             root = joints[J[r]]
-            near = np.einsum("ij,ij->i", pts[sel] - root, pts[sel] - root) <= reach[name] ** 2
+            near = sq_dist(pts[sel], root) <= reach[name] ** 2
             sel = sel[near]
             L1, L2, R1, R2 = md.limb(name)
             if name.endswith("arm"):
@@ -337,12 +337,12 @@ class Tracker:
             if prev_dirs is not None and (folded or support < cfg.limb_retry_support * expected):
                 # validation (beyond the paper): a limb that lost its voxels or folded past the joint limit
                 # is searched again the paper's way (any direction) among the free voxels on its side
-                d = pts[idx_free] - joints[J["neck"]]
+                d = offsets(pts[idx_free], joints[J["neck"]])
                 side = lat if name.startswith("left") else -lat
                 s_ax = d @ axis_down
                 band = (s_ax < md.torso_length.value + 0.1) if name.endswith("arm") else (s_ax > md.torso_length.value - 0.1)
                 alt = idx_free[((d @ side) > 0) & band]
-                alt = alt[np.einsum("ij,ij->i", pts[alt] - root, pts[alt] - root) <= reach[name] ** 2]
+                alt = alt[sq_dist(pts[alt], root) <= reach[name] ** 2]
                 fit2 = lb.fit_limb(pts[alt], root, out_dir, prev_dirs=None, mode="paper", **kw)
                 folded2 = float(unit(fit2.mid - root) @ unit(fit2.end - fit2.mid)) < limit
                 support2 = int(fit2.upper_mask.sum() + fit2.lower_mask.sum())
@@ -351,11 +351,10 @@ class Tracker:
             if prev_dirs is not None and cfg.limb_reach_retry > 0 and len(sel):
                 # beyond the paper: a limb whose voxels reach well beyond its fitted end (a fast swing the
                 # tracked spheres lagged behind, then held folded) is tried straightened towards its far voxels
-                d = pts[sel] - root
-                dd = np.einsum("ij,ij->i", d, d)
+                dd = sq_dist(pts[sel], root)
                 k = int(np.argmax(dd))
                 if np.sqrt(dd[k]) - float(np.linalg.norm(fit.end - root)) > cfg.limb_reach_retry * (L1 + L2):
-                    fdir = unit(d[k], fallback=out_dir)
+                    fdir = unit(pts[sel[k]] - root, fallback=out_dir)
                     fit2 = lb.fit_limb(pts[sel], root, out_dir, prev_dirs=(fdir, fdir), mode="tracked", **kw)
                     if int(fit2.upper_mask.sum() + fit2.lower_mask.sum()) > support:
                         fit = fit2
