@@ -10,11 +10,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import axis_coords, centroid, in_sphere, line_fit_2d, offsets, take_rows, unit
+from bodypad.pipeline.fit.geometry import (axis_coords, centroid, in_sphere, line_fit_2d, offsets, sq_norms, take_rows,
+                                            unit)
 
 __all__ = [
     "mean_shift_cube", "track_head", "validate_head", "anchor_head_top", "refine_neck", "refine_torso_axis",
-    "torso_mask", "TorsoShape", "measure_torso",
+    "torso_mask", "NeckCoords", "neck_coords", "TorsoShape", "measure_torso",
 ]
 
 
@@ -159,15 +160,42 @@ def refine_torso_axis(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_
 
 def torso_mask(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray, length: float,
                lateral: np.ndarray, half_width: float, half_depth: float, *,
-               top_margin: float = 0.0, bottom_margin: float = 0.0) -> np.ndarray:
-    """(M,) bool: inside the torso's elliptic cylinder (left-right half axis ``half_width``)."""
-    d = offsets(pts, neck)
-    s = d @ axis_down
+               top_margin: float = 0.0, bottom_margin: float = 0.0,
+               coords: NeckCoords | None = None) -> np.ndarray:
+    """(M,) bool: inside the torso's elliptic cylinder (left-right half axis ``half_width``).
+
+    ``coords``: :func:`neck_coords` of ``pts``, ``neck`` and ``axis_down`` when already computed.
+    """
+    c = neck_coords(pts, neck, axis_down) if coords is None else coords
+    d, s = c.d, c.s
     u = d @ lateral
     fwd = np.cross(lateral, -axis_down)
     v = d @ fwd
     inside = (u / half_width) ** 2 + (v / half_depth) ** 2 <= 1.0
     return inside & (s >= -top_margin) & (s <= length + bottom_margin)
+
+
+@dataclass
+class NeckCoords:
+    """The voxels seen from the neck: ``d`` (M, 3) = pts − neck, ``dd`` (M,) = |d|², and along the unit
+    spine axis ``s`` (M,) = d · axis and ``r2`` (M,) = dd − s², the squared distance from the axis.
+
+    The torso's measurement and mask, the neck sphere and the outer cylinder all use them (the same
+    neck, the same axis): computed once per frame.
+    """
+
+    d: np.ndarray
+    dd: np.ndarray
+    s: np.ndarray
+    r2: np.ndarray
+
+
+def neck_coords(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray) -> NeckCoords:
+    """:class:`NeckCoords` of ``pts`` (M, 3) from ``neck`` (3,) along the unit ``axis_down`` (3,)."""
+    d = offsets(pts, neck)
+    dd = sq_norms(d)
+    s = d @ axis_down
+    return NeckCoords(d, dd, s, dd - s * s)
 
 
 @dataclass
@@ -180,17 +208,17 @@ class TorsoShape:
     elongation: float
 
 
-def _projected(pts: np.ndarray, origin: np.ndarray, axis_down: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Orthonormal basis (e1, e2) of the plane ⟂ axis and (N, 2) coordinates of ``pts`` in it."""
+def _projected(d: np.ndarray, axis_down: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Orthonormal basis (e1, e2) of the plane ⟂ axis and (N, 2) coordinates in it of the offsets ``d`` (N, 3)."""
     e1 = unit(np.cross(axis_down, [1.0, 0.0, 0.0]) if abs(axis_down[0]) < 0.9 else np.cross(axis_down, [0.0, 1.0, 0.0]))
     e2 = np.cross(axis_down, e1)
-    d = offsets(pts, origin)
     return np.stack([e1, e2]), np.stack([d @ e1, d @ e2], axis=1)
 
 
 def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down: np.ndarray, length: float,
                   *, gate_radius: float, bin_m: float, prev_lateral: np.ndarray | None = None,
-                  upper: tuple[float, float] = (0.1, 0.5), lower: tuple[float, float] = (0.5, 0.95)) -> TorsoShape:
+                  upper: tuple[float, float] = (0.1, 0.5), lower: tuple[float, float] = (0.5, 0.95),
+                  coords: NeckCoords | None = None) -> TorsoShape:
     """Torso orientation and size from projected slices (METHOD §5.3).
 
     The non-head voxels of the slab between the neck and mid-torso (``upper``
@@ -200,12 +228,14 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
     into that orientation; the central contiguous run of occupied ``bin_m``
     bins along each axis (so that arms beside the torso, separated by a gap,
     are not counted) gives the width and the depth.
-    ``prev_lateral`` fixes the line's sign (continuity).
+    ``prev_lateral`` fixes the line's sign (continuity). ``coords``: :func:`neck_coords` of ``pts``,
+    ``neck`` and ``axis_down`` when already computed.
     """
-    s, r2 = axis_coords(pts, neck, axis_down)
+    c = neck_coords(pts, neck, axis_down) if coords is None else coords
+    s, r2 = c.s, c.r2
     gate = free & (r2 <= gate_radius * gate_radius)
     up = gate & (s >= upper[0] * length) & (s <= upper[1] * length)
-    basis, xy = _projected(take_rows(pts, up), neck, axis_down)
+    basis, xy = _projected(take_rows(c.d, up), axis_down)
     if len(xy) < 10:
         lat = prev_lateral if prev_lateral is not None else np.array([1.0, 0.0, 0.0])
         return TorsoShape(lat, None, None, 1.0)
@@ -214,7 +244,7 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
     if prev_lateral is not None and float(np.dot(lat, prev_lateral)) < 0:
         lat = -lat
     lo = gate & (s >= lower[0] * length) & (s <= lower[1] * length)
-    d = offsets(take_rows(pts, lo), neck)
+    d = take_rows(c.d, lo)
     if len(d) < 10:
         return TorsoShape(lat, None, None, sd_along / max(sd_across, 1e-6))
     fwd = np.cross(lat, -axis_down)
@@ -228,13 +258,14 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
 def _central_run(x: np.ndarray, bin_m: float) -> float:
     """Length (metres) of the contiguous run of occupied bins of ``x`` (N,) that holds 0."""
     k = np.round(x / bin_m).astype(np.int64)
-    occ = set(np.unique(k).tolist())
-    if 0 not in occ:
+    first = int(k.min())
+    occ = np.zeros(int(k.max()) - first + 1, bool)
+    occ[k - first] = True
+    zero = -first  # where bin 0 is in occ
+    if not (0 <= zero < len(occ) and occ[zero]):
         return float(np.percentile(x, 98) - np.percentile(x, 2))
-    hi = 0
-    while hi + 1 in occ:
-        hi += 1
-    lo = 0
-    while lo - 1 in occ:
-        lo -= 1
+    gaps = np.flatnonzero(~occ)
+    above, below = gaps[gaps > zero], gaps[gaps < zero]
+    hi = (int(above[0]) if len(above) else len(occ)) - 1 - zero
+    lo = (int(below[-1]) if len(below) else -1) + 1 - zero
     return float((hi - lo + 1) * bin_m)

@@ -19,7 +19,7 @@ from bodypad.models.grid import VoxelGridSpec
 from bodypad.models.skeleton import JOINT_NAMES
 from bodypad.pipeline.fit import limbs as lb
 from bodypad.pipeline.fit import torso as ts
-from bodypad.pipeline.fit.geometry import axis_coords, in_sphere, offsets, sq_dist, unit
+from bodypad.pipeline.fit.geometry import in_sphere, offsets, sq_dist, unit
 from bodypad.pipeline.fit.init import facing_from_feet, initial_guess
 from bodypad.pipeline.fit.model import LIMBS, PART_INDEX, BodyModel, J
 from bodypad.pipeline.types import FitResult, Hull
@@ -229,8 +229,9 @@ class Tracker:
         axis_down, nt = ts.refine_torso_axis(pts, free, neck, axis0, md.torso_length.value, md.torso_r,
                                              iterations=cfg.torso_iterations)
         pelvis = neck + axis_down * md.torso_length.value
+        nc = ts.neck_coords(pts, neck, axis_down)  # for the torso's measurement and mask, the neck sphere, the outer cylinder
         shape = ts.measure_torso(pts, free, neck, axis_down, md.torso_length.value, gate_radius=0.3,
-                                 bin_m=self.grid.voxel_m, prev_lateral=st.lateral)
+                                 bin_m=self.grid.voxel_m, prev_lateral=st.lateral, coords=nc)
         lat = shape.lateral
         w = cfg.orientation_smoothing
         # a round cross-section says little about the left-right direction: trust the line fit
@@ -250,8 +251,8 @@ class Tracker:
         hw = (md.half_width.value if cfg.torso_elliptic else md.torso_r) * cfg.torso_label_width
         hd = md.half_depth.value if cfg.torso_elliptic else md.torso_r
         tmask = free & ts.torso_mask(pts, neck, axis_down, md.torso_length.value, lat, hw, hd,
-                                     bottom_margin=cfg.torso_bottom_margin * md.stature)
-        nmask = free & in_sphere(pts, neck, md.head_r)
+                                     bottom_margin=cfg.torso_bottom_margin * md.stature, coords=nc)
+        nmask = free & (nc.dd <= md.head_r * md.head_r)  # in_sphere(pts, neck, head_r)
         tmask |= nmask
         labels[tmask] = PART_INDEX["torso"]
         free &= ~tmask
@@ -267,12 +268,13 @@ class Tracker:
         self._place_roots(joints, lat, axis_down)
         sh_idx = [J_["left_shoulder"], J_["right_shoulder"]]
         rigid = joints[sh_idx].copy()
-        s_ax, r2 = axis_coords(pts, neck, axis_down)
-        r_out = hw + cfg.outer_cylinder_margin_m
-        outer = free & (s_ax >= 0) & (s_ax <= 0.6 * md.torso_length.value) & (r2 <= r_out * r_out)
-        km = lb.kmeans_roots(pts, outer, neck, axis_down, prev[sh_idx] if not st.fresh else rigid,
-                             distance=md.shoulder_lateral.value, drop=md.shoulder_drop.value,
-                             min_voxels=max(2, int(cfg.kmeans_min_voxels / self._stride)))
+        km = None
+        if cfg.shoulder_kmeans_weight > 0:  # at weight 0 the k-means estimate cannot move the shoulders
+            r_out = hw + cfg.outer_cylinder_margin_m
+            outer = free & (nc.s >= 0) & (nc.s <= 0.6 * md.torso_length.value) & (nc.r2 <= r_out * r_out)
+            km = lb.kmeans_roots(pts, outer, neck, axis_down, prev[sh_idx] if not st.fresh else rigid,
+                                 distance=md.shoulder_lateral.value, drop=md.shoulder_drop.value,
+                                 min_voxels=max(2, int(cfg.kmeans_min_voxels / self._stride)))
         sh = rigid if km is None else (1 - cfg.shoulder_kmeans_weight) * rigid + cfg.shoulder_kmeans_weight * km
         if not st.fresh:
             sh, _ = lb.validate_roots(sh, prev[sh_idx], neck - prev[J_["neck"]],
