@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import (axis_coords, centroid, in_cylinder, in_sphere, kmeans2, line_fit_2d, offsets,
-                                            sq_dist, sq_norms, take_rows)
+from bodypad.pipeline.fit.geometry import (axis_coords, centroid, cross3, in_cylinder, in_sphere, kmeans2, line_fit_2d,
+                                            offsets, row_sum, sq_dist, sq_norms, take_rows, unit)
 from bodypad.models.skeleton import JOINT_INDEX as J
 from bodypad.pipeline.fit.limbs import segment_dist2, two_bone, validate_roots
 
@@ -41,6 +41,9 @@ def test_column_kernels_equal_the_plain_row_expressions_bit_for_bit() -> None:
         assert np.array_equal(take_rows(pts, mask), pts[mask])
         if mask.any():
             assert np.array_equal(centroid(pts, mask)[0], pts[mask].mean(axis=0))
+            assert np.array_equal(row_sum(pts[mask][:, :2].copy()), np.add.reduce(pts[mask][:, :2], axis=0))
+        assert np.array_equal(cross3(c, b), np.cross(c, b)) and np.array_equal(cross3(b, [0.0, 0.0, 1.0]), np.cross(b, [0, 0, 1.0]))
+        assert np.array_equal(unit(b), b / np.linalg.norm(b)) and np.array_equal(unit(np.zeros(3), fallback=c), c)
 
 
 def test_centroid_of_nothing_is_none() -> None:

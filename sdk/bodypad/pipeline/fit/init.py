@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bodypad.models.config.fit import FitConfig
-from bodypad.pipeline.fit.geometry import centroid, unit
+from bodypad.pipeline.fit.geometry import centroid, cross3, unit
 from bodypad.pipeline.fit.model import BodyModel
 
 __all__ = ["InitGuess", "initial_guess", "facing_from_feet"]
@@ -172,7 +172,7 @@ def facing_from_feet(pts: np.ndarray, floor_z: float, lateral: np.ndarray, pelvi
     shin, ns = centroid(pts, near & (z >= shin_slab[0]) & (z <= shin_slab[1]))
     if foot is None or shin is None or nf < 5 or ns < 5:
         return 0.0
-    fwd = np.cross(lateral, [0.0, 0.0, 1.0])
+    fwd = cross3(lateral, [0.0, 0.0, 1.0])
     off = float(np.dot(foot - shin, fwd))
     if abs(off) < min_offset_m:
         return 0.0

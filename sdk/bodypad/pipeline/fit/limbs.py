@@ -26,7 +26,9 @@ def segment_dist2(pts: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if l2 < 1e-12:
         return out
     s = d @ ab
-    t = np.clip(s / l2, 0.0, 1.0)
+    t = s / l2
+    np.maximum(t, 0.0, out=t)  # np.clip(t, 0, 1), without its wrapper
+    np.minimum(t, 1.0, out=t)
     # dd − 2·t·s + t²·l2, the operations (and roundings) in the order of that expression
     s *= 2 * t
     out -= s
@@ -44,9 +46,18 @@ def assign_to_limbs(pts: np.ndarray, chains: list[np.ndarray]) -> tuple[np.ndarr
     """
     d = np.empty((len(chains), len(pts)))
     for k, c in enumerate(chains):
-        d[k] = np.minimum(segment_dist2(pts, c[0], c[1]), segment_dist2(pts, c[1], c[2]))
-    idx = np.argmin(d, axis=0)
-    return idx, d[idx, np.arange(len(pts))]
+        np.minimum(segment_dist2(pts, c[0], c[1]), segment_dist2(pts, c[1], c[2]), out=d[k])
+    if len(chains) == 0 or np.isnan(d).any():
+        idx = np.argmin(d, axis=0)
+        return idx, d[idx, np.arange(len(pts))]
+    # np.argmin over axis 0 (the first of equal minima), a row at a time: a strided argmin is slow
+    idx = np.zeros(len(pts), np.intp)
+    best = d[0].copy()
+    for k in range(1, len(chains)):
+        closer = d[k] < best
+        idx[closer] = k
+        np.minimum(best, d[k], out=best)
+    return idx, best
 
 
 def init_shoulder(pts: np.ndarray, torso: np.ndarray, free: np.ndarray, estimate: np.ndarray,
@@ -119,30 +130,38 @@ class LimbFit:
     lower_mask: np.ndarray
 
 
-def _grow_centroid(pts: np.ndarray, mask: np.ndarray, centre: np.ndarray, radius: float,
+def _ball(pts: np.ndarray, pool: np.ndarray | None, centre: np.ndarray, radius: float) -> np.ndarray:
+    """(N,) bool: the ``pool`` voxels (None: all) within ``radius`` of ``centre``."""
+    m = in_sphere(pts, centre, radius)
+    return m if pool is None else m & pool
+
+
+def _grow_centroid(pts: np.ndarray, mask: np.ndarray | None, centre: np.ndarray, radius: float,
                    max_radius: float) -> tuple[np.ndarray, int]:
     """Centroid of ``mask`` voxels in a sphere at ``centre``, growing the radius until some are found."""
     r = radius
     while r <= max_radius:
-        c, n = centroid(pts, mask & in_sphere(pts, centre, r))
+        c, n = centroid(pts, _ball(pts, mask, centre, r))
         if c is not None:
             return c, n
         r *= 1.5
     return centre, 0
 
 
-def _segment(pts: np.ndarray, pool: np.ndarray, root: np.ndarray, capture_c: np.ndarray, capture_r: float,
-             length: float, fallback: np.ndarray, *, refine_r: float, refine_iterations: int) -> tuple[np.ndarray, int]:
+def _segment(pts: np.ndarray, pool: np.ndarray | None, root: np.ndarray, capture_c: np.ndarray,
+             capture_r: float, length: float, fallback: np.ndarray, *, refine_r: float,
+             refine_iterations: int) -> tuple[np.ndarray, int]:
     """Direction of one segment from ``root``: a capture sphere's centroid, then spheres at mid-segment.
 
+    ``pool``: the voxels it may use (None: all).
     Returns the unit direction (3,) and the voxel count of the last sphere.
     """
-    c, n = centroid(pts, pool & in_sphere(pts, capture_c, capture_r))
+    c, n = centroid(pts, _ball(pts, pool, capture_c, capture_r))
     if c is None:
         return fallback, 0
     d = unit(c - root, fallback=fallback)
     for _ in range(refine_iterations):
-        c2, n2 = centroid(pts, pool & in_sphere(pts, root + d * (0.5 * length), refine_r))
+        c2, n2 = centroid(pts, _ball(pts, pool, root + d * (0.5 * length), refine_r))
         if c2 is None:
             break
         d, n = unit(c2 - root, fallback=d), n2
@@ -179,7 +198,6 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
     lower direction (tracked), using only voxels off the upper segment.
     """
     r_out = unit(out_dir)
-    own = np.ones(len(pts), bool)
     if mode == "best":
         return _fit_limb_best(pts, root, r_out, L1=L1, L2=L2, R1=R1, R2=R2, offset=offset, prev_dirs=prev_dirs,
                               sphere_margin=sphere_margin, refine_fraction=refine_fraction,
@@ -191,13 +209,13 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
     else:
         c1, rad1 = root + prev_dirs[0] * (0.5 * L1), sphere_margin * 0.5 * L1
         fb1 = prev_dirs[0]
-    d_up, n1 = _segment(pts, own, root, c1, rad1, L1, fb1, refine_r=refine_fraction * L1,
+    d_up, n1 = _segment(pts, None, root, c1, rad1, L1, fb1, refine_r=refine_fraction * L1,
                         refine_iterations=refine_iterations)
     mid = root + d_up * L1
     n_mid = n1
     if end_recentre or mid_recentre > 0:
         r = R1 if end_recentre else mid_recentre * R1
-        mid_c, n_mid = _grow_centroid(pts, own, mid, r, 3 * r)
+        mid_c, n_mid = _grow_centroid(pts, None, mid, r, 3 * r)
         d_up = unit(mid_c - root, fallback=d_up)
         mid = root + d_up * L1
     upper = _seg_mask(pts, root, mid, 1.8 * R1)
@@ -218,7 +236,7 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
     if end_offset is not None:
         # beyond the paper: the end from the extremity of the segment's voxels (the fingertips, the sole)
         # less the hand length / ankle height, then both joints by two-bone IK with the lengths held
-        tip = extremity(pts[pool], mid, d_lo, radius=extremity_radius, max_reach=L2 + end_offset + 0.1)
+        tip = extremity(take_rows(pts, pool), mid, d_lo, radius=extremity_radius, max_reach=L2 + end_offset + 0.1)
         if tip is not None and 0.6 * L2 <= tip - end_offset <= 1.3 * L2:
             mid, end = two_bone(root, mid + d_lo * (tip - end_offset), mid, L1, L2)
     lower = pool & _seg_mask(pts, mid, end, 1.8 * R2)
@@ -239,7 +257,6 @@ def _fit_limb_best(pts: np.ndarray, root: np.ndarray, r_out: np.ndarray, *, L1: 
     (radius 1.8 R); the tracked hypothesis wins ties. A tracked-only search
     kept a forearm folded back onto the shoulder once it had folded.
     """
-    own = np.ones(len(pts), bool)
     ups = [(root + r_out * offset, L1, r_out)]
     if prev_dirs is not None:
         ups.insert(0, (root + prev_dirs[0] * (0.5 * L1), sphere_margin * 0.5 * L1, prev_dirs[0]))
@@ -250,7 +267,7 @@ def _fit_limb_best(pts: np.ndarray, root: np.ndarray, r_out: np.ndarray, *, L1: 
     best, best_score = None, -1
     r1s, r2s = (1.8 * R1) ** 2, (1.8 * R2) ** 2
     for c1, rad1, fb1 in ups:
-        d_up, n_mid = _segment(pts, own, root, c1, rad1, L1, fb1, refine_r=refine_fraction * L1,
+        d_up, n_mid = _segment(pts, None, root, c1, rad1, L1, fb1, refine_r=refine_fraction * L1,
                                refine_iterations=refine_iterations)
         mid = root + d_up * L1
         upper = segment_dist2(pts, root, mid) <= r1s

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import (axis_coords, centroid, in_sphere, line_fit_2d, offsets, sq_norms, take_rows,
-                                            unit)
+from bodypad.pipeline.fit.geometry import (axis_coords, centroid, cross3, in_sphere, line_fit_2d, offsets, sq_norms,
+                                            take_rows, unit)
 
 __all__ = [
     "mean_shift_cube", "track_head", "validate_head", "anchor_head_top", "refine_neck", "refine_torso_axis",
@@ -169,7 +169,7 @@ def torso_mask(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray, length:
     c = neck_coords(pts, neck, axis_down) if coords is None else coords
     d, s = c.d, c.s
     u = d @ lateral
-    fwd = np.cross(lateral, -axis_down)
+    fwd = cross3(lateral, -axis_down)
     v = d @ fwd
     inside = (u / half_width) ** 2 + (v / half_depth) ** 2 <= 1.0
     return inside & (s >= -top_margin) & (s <= length + bottom_margin)
@@ -210,8 +210,8 @@ class TorsoShape:
 
 def _projected(d: np.ndarray, axis_down: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Orthonormal basis (e1, e2) of the plane ⟂ axis and (N, 2) coordinates in it of the offsets ``d`` (N, 3)."""
-    e1 = unit(np.cross(axis_down, [1.0, 0.0, 0.0]) if abs(axis_down[0]) < 0.9 else np.cross(axis_down, [0.0, 1.0, 0.0]))
-    e2 = np.cross(axis_down, e1)
+    e1 = unit(cross3(axis_down, [1.0, 0.0, 0.0]) if abs(axis_down[0]) < 0.9 else cross3(axis_down, [0.0, 1.0, 0.0]))
+    e2 = cross3(axis_down, e1)
     return np.stack([e1, e2]), np.stack([d @ e1, d @ e2], axis=1)
 
 
@@ -247,7 +247,7 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
     d = take_rows(c.d, lo)
     if len(d) < 10:
         return TorsoShape(lat, None, None, sd_along / max(sd_across, 1e-6))
-    fwd = np.cross(lat, -axis_down)
+    fwd = cross3(lat, -axis_down)
     u = d @ lat
     v = d @ fwd
     width = _central_run(u - np.median(u), bin_m)

@@ -19,7 +19,7 @@ from bodypad.models.grid import VoxelGridSpec
 from bodypad.models.skeleton import JOINT_NAMES
 from bodypad.pipeline.fit import limbs as lb
 from bodypad.pipeline.fit import torso as ts
-from bodypad.pipeline.fit.geometry import in_sphere, offsets, sq_dist, unit
+from bodypad.pipeline.fit.geometry import cross3, in_sphere, offsets, sq_dist, unit
 from bodypad.pipeline.fit.init import facing_from_feet, initial_guess
 from bodypad.pipeline.fit.model import LIMBS, PART_INDEX, BodyModel, J
 from bodypad.pipeline.types import FitResult, Hull
@@ -311,14 +311,18 @@ class Tracker:
             c = np.stack([joints[J[r]], prev[J[mname]] + shift, prev[J[e]] + shift])
             chains.append(c)
         idx_free = np.flatnonzero(free)
-        owner, d2 = lb.assign_to_limbs(pts[idx_free], chains)
+        free_pts = pts.take(idx_free, axis=0)
+        owner, _ = lb.assign_to_limbs(free_pts, chains)
         reach = {n: sum(md.limb(n)[:2]) + 0.15 for n in names}
+        from_neck = None  # offsets of the free voxels from the neck and along the spine, for the retries
         for k, name in enumerate(names):
             r, mname, e = LIMBS[name]
-            sel = idx_free[owner == k]
+            mine = np.flatnonzero(owner == k)
             root = joints[J[r]]
-            near = sq_dist(pts[sel], root) <= reach[name] ** 2
-            sel = sel[near]
+            dd = sq_dist(free_pts.take(mine, axis=0), root)
+            near = np.flatnonzero(dd <= reach[name] ** 2)
+            sel, dd = idx_free[mine[near]], dd[near]
+            limb_pts = free_pts.take(mine[near], axis=0)  # pts[sel]
             L1, L2, R1, R2 = md.limb(name)
             if name.endswith("arm"):
                 out_dir = root - joints[J["neck"]]
@@ -331,7 +335,7 @@ class Tracker:
                       mid_recentre=cfg.elbow_recentre if name.endswith("arm") else cfg.knee_recentre,
                       end_offset=(md.hand_length if name.endswith("arm") else md.ankle_height)
                       if cfg.end_from_extremity else None)
-            fit = lb.fit_limb(pts[sel], root, out_dir, prev_dirs=prev_dirs, mode=cfg.limb_mode, **kw)
+            fit = lb.fit_limb(limb_pts, root, out_dir, prev_dirs=prev_dirs, mode=cfg.limb_mode, **kw)
             expected = (np.pi * (R1 * R1 * L1 + R2 * R2 * L2)) / self.grid.voxel_m ** 3 / self._stride
             support = int(fit.upper_mask.sum() + fit.lower_mask.sum())
             limit = np.cos(np.radians(cfg.max_elbow_flexion_deg))
@@ -339,25 +343,30 @@ class Tracker:
             if prev_dirs is not None and (folded or support < cfg.limb_retry_support * expected):
                 # validation (beyond the paper): a limb that lost its voxels or folded past the joint limit
                 # is searched again the paper's way (any direction) among the free voxels on its side
-                d = offsets(pts[idx_free], joints[J["neck"]])
+                if from_neck is None:
+                    d = offsets(free_pts, joints[J["neck"]])
+                    from_neck = d, d @ axis_down
+                d, s_ax = from_neck
                 side = lat if name.startswith("left") else -lat
-                s_ax = d @ axis_down
                 band = (s_ax < md.torso_length.value + 0.1) if name.endswith("arm") else (s_ax > md.torso_length.value - 0.1)
-                alt = idx_free[((d @ side) > 0) & band]
-                alt = alt[sq_dist(pts[alt], root) <= reach[name] ** 2]
-                fit2 = lb.fit_limb(pts[alt], root, out_dir, prev_dirs=None, mode="paper", **kw)
+                alt = np.flatnonzero(((d @ side) > 0) & band)
+                alt_pts = free_pts.take(alt, axis=0)
+                close = np.flatnonzero(sq_dist(alt_pts, root) <= reach[name] ** 2)
+                alt, alt_pts = idx_free[alt[close]], alt_pts.take(close, axis=0)
+                fit2 = lb.fit_limb(alt_pts, root, out_dir, prev_dirs=None, mode="paper", **kw)
                 folded2 = float(unit(fit2.mid - root) @ unit(fit2.end - fit2.mid)) < limit
                 support2 = int(fit2.upper_mask.sum() + fit2.lower_mask.sum())
                 if (folded and not folded2) or (folded == folded2 and support2 > support):
-                    fit, sel = fit2, alt
+                    fit, sel, limb_pts, dd = fit2, alt, alt_pts, None
             if prev_dirs is not None and cfg.limb_reach_retry > 0 and len(sel):
                 # beyond the paper: a limb whose voxels reach well beyond its fitted end (a fast swing the
                 # tracked spheres lagged behind, then held folded) is tried straightened towards its far voxels
-                dd = sq_dist(pts[sel], root)
+                if dd is None:
+                    dd = sq_dist(limb_pts, root)
                 k = int(np.argmax(dd))
                 if np.sqrt(dd[k]) - float(np.linalg.norm(fit.end - root)) > cfg.limb_reach_retry * (L1 + L2):
-                    fdir = unit(pts[sel[k]] - root, fallback=out_dir)
-                    fit2 = lb.fit_limb(pts[sel], root, out_dir, prev_dirs=(fdir, fdir), mode="tracked", **kw)
+                    fdir = unit(limb_pts[k] - root, fallback=out_dir)
+                    fit2 = lb.fit_limb(limb_pts, root, out_dir, prev_dirs=(fdir, fdir), mode="tracked", **kw)
                     if int(fit2.upper_mask.sum() + fit2.lower_mask.sum()) > support:
                         fit = fit2
             joints[J[mname]] = fit.mid
@@ -384,7 +393,7 @@ class Tracker:
         (and its tracked directions) swap sides and the lateral turns round.
         """
         cfg = self.config
-        fwd = np.cross(lat, [0.0, 0.0, 1.0])
+        fwd = cross3(lat, [0.0, 0.0, 1.0])
         vote = 0.0
         spine = joints[J["neck"]] - joints[J["pelvis"]]
         if np.hypot(spine[0], spine[1]) > np.sin(np.radians(cfg.facing_tilt_deg)) * np.linalg.norm(spine):
