@@ -101,18 +101,20 @@ class PlayerSelector:
         self.tracked, self.anchor, self.sizes, self.empty_run = False, None, {}, 0
 
     # ------------------------------------------------------------------ selection
-    def _components(self, ij: np.ndarray) -> tuple[np.ndarray, int]:
+    def _components(self, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, int]:
+        """Component label (1…n) of each voxel's floor cell (i, j), 8-connected, and n."""
         from scipy import ndimage
 
         sx, sy = self.shape[0], self.shape[1]
-        occ = np.zeros((sx, sy), bool)
-        occ[ij[:, 0], ij[:, 1]] = True
-        lab, n = ndimage.label(occ, structure=np.ones((3, 3), bool))
-        return lab[ij[:, 0], ij[:, 1]], int(n)
+        cell = i * sy + j  # flat cell index: one fancy index instead of two
+        occ = np.zeros(sx * sy, bool)
+        occ[cell] = True
+        lab, n = ndimage.label(occ.reshape(sx, sy), structure=np.ones((3, 3), bool))
+        return lab.reshape(-1).take(cell), int(n)
 
-    def _edge(self, ij: np.ndarray) -> np.ndarray:
+    def _edge(self, i: np.ndarray, j: np.ndarray) -> np.ndarray:
         sx, sy = self.shape[0], self.shape[1]
-        return (ij[:, 0] == 0) | (ij[:, 0] == sx - 1) | (ij[:, 1] == 0) | (ij[:, 1] == sy - 1)
+        return (i == 0) | (i == sx - 1) | (j == 0) | (j == sy - 1)
 
     def select(self, hull: Hull) -> Selection:
         m = len(hull)
@@ -124,8 +126,9 @@ class PlayerSelector:
             self.last = Selection(None, None, 0, 0.0)
             return self.last
         self.empty_run = 0
-        ij = np.asarray(hull.indices)[:, :2].astype(np.intp, copy=False)
-        comp, n = self._components(ij)
+        idx = np.asarray(hull.indices)
+        i, j = idx[:, 0].astype(np.intp), idx[:, 1].astype(np.intp)  # a column at a time: (M, 2) copies are slow
+        comp, n = self._components(i, j)
         sizes = np.bincount(comp, minlength=n + 1)
         sizes[0] = 0
         big = max(int(sizes.max()), 1)
@@ -133,6 +136,7 @@ class PlayerSelector:
         keep: np.ndarray | None = None
         chosen = people[0] if people else int(np.argmax(sizes))
         if len(people) > 1:
+            ij = np.stack([i, j], axis=1)
             cells = {k: ij[comp == k].mean(axis=0) for k in people}
             if self.tracked and self.anchor is not None:
                 a = np.clip(np.round(self.anchor).astype(int), 0, [self.shape[0] - 1, self.shape[1] - 1])
@@ -154,7 +158,8 @@ class PlayerSelector:
         usual = self.sizes.get(int(hull.n_views))
         if usual is not None and size > (MERGE_GROWTH if self.tracked else REACQUIRE_GROWTH) * usual:
             state = "ambiguous"
-        edge = float(self._edge(ij[mine]).mean()) if mine.any() else 0.0
+        n_mine = int(np.count_nonzero(mine))  # the mean of the edge test over the player's voxels, as a count
+        edge = float(np.count_nonzero(self._edge(i, j) & mine)) / n_mine if n_mine else 0.0
         if state is None and not self.tracked and edge > EDGE_FRACTION:
             state = "lost"
         self.last = Selection(keep if state is None else np.zeros(m, bool), state, len(people), edge)
