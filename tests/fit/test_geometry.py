@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import (axis_coords, centroid, cross3, in_cylinder, in_sphere, kmeans2, line_fit_2d,
+from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_cylinder, in_sphere, kmeans2, line_fit_2d,
                                             offsets, row_sum, sq_dist, sq_norms, take_rows, unit)
 from bodypad.models.skeleton import JOINT_INDEX as J
 from bodypad.pipeline.fit.limbs import segment_dist2, two_bone, validate_roots
@@ -39,11 +39,36 @@ def test_column_kernels_equal_the_plain_row_expressions_bit_for_bit() -> None:
         assert np.array_equal(segment_dist2(pts, c, c), dd)
         mask = dd <= r * r
         assert np.array_equal(take_rows(pts, mask), pts[mask])
+        # a row's mat-vec product does not depend on the other rows (the head column's query on a Nearby
+        # subset relies on it); a single row goes another way in numpy (as a dot product) and may differ
+        if mask.sum() >= 2:
+            assert np.array_equal((d @ axis)[mask], offsets(pts[mask], c) @ axis)
         if mask.any():
             assert np.array_equal(centroid(pts, mask)[0], pts[mask].mean(axis=0))
             assert np.array_equal(row_sum(pts[mask][:, :2].copy()), np.add.reduce(pts[mask][:, :2], axis=0))
         assert np.array_equal(cross3(c, b), np.cross(c, b)) and np.array_equal(cross3(b, [0.0, 0.0, 1.0]), np.cross(b, [0, 0, 1.0]))
         assert np.array_equal(unit(b), b / np.linalg.norm(b)) and np.array_equal(unit(np.zeros(3), fallback=c), c)
+
+
+def test_a_query_that_nearby_holds_selects_the_same_points_as_on_all() -> None:
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-1, 1, (5000, 3))
+    near = Nearby(pts, np.zeros(3), 0.5)
+    assert np.array_equal(near.idx, np.flatnonzero(np.linalg.norm(pts, axis=1) <= 0.5))
+    held = 0
+    for _ in range(200):
+        c, r = rng.uniform(-0.4, 0.4, 3), rng.uniform(0.01, 0.4)
+        if not near.holds(c, r):
+            assert np.linalg.norm(c) + r > 0.5 - 1e-6
+            continue
+        held += 1
+        full = in_sphere(pts, c, r)
+        assert np.array_equal(near.idx[in_sphere(near.pts, c, r)], np.flatnonzero(full))
+        if full.any():
+            assert np.array_equal(centroid(near.pts, in_sphere(near.pts, c, r))[0], centroid(pts, full)[0])
+    assert held > 20
+    # a sphere reaching out of the ball is not held (its points outside would be missed)
+    assert not near.holds(np.array([0.3, 0, 0]), 0.25)
 
 
 def test_centroid_of_nothing_is_none() -> None:

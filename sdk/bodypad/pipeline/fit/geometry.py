@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 __all__ = [
-    "offsets", "sq_norms", "sq_dist", "take_rows", "row_sum", "cross3", "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords",
+    "offsets", "sq_norms", "sq_dist", "take_rows", "row_sum", "cross3", "Nearby", "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords",
     "line_fit_2d", "kmeans2", "project_onto_plane", "perpendicular_in_plane", "angle_deg",
 ]
 
@@ -74,6 +74,26 @@ def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a0, a1, a2 = map(float, a)
     b0, b1, b2 = map(float, b)
     return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
+class Nearby:
+    """The points within ``radius`` of ``centre``: ``idx`` (K,) their indices, ascending, and ``pts`` (K, 3).
+
+    For a run of small queries about one place (the head's sphere steps, its column, the neck's
+    sphere): a query whose region lies inside the ball (:meth:`holds`) selects from these exactly the
+    points, in the same order, that it selects from all — the same counts and centroids, bit for
+    bit — at a fraction of the cost.
+    """
+
+    def __init__(self, pts: np.ndarray, centre: np.ndarray, radius: float) -> None:
+        self.centre = np.array(centre, dtype=np.float64)
+        self.radius = float(radius)
+        self.idx = np.flatnonzero(in_sphere(pts, self.centre, self.radius))
+        self.pts = pts.take(self.idx, axis=0)
+
+    def holds(self, centre: np.ndarray, radius: float) -> bool:
+        """Every point within ``radius`` of ``centre`` is among these (a micrometre's margin for rounding)."""
+        return float(np.linalg.norm(np.asarray(centre) - self.centre)) + radius <= self.radius - 1e-6
 
 
 def unit(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:

@@ -10,12 +10,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import (axis_coords, centroid, cross3, in_sphere, line_fit_2d, offsets, sq_norms,
-                                            take_rows, unit)
+from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_sphere, line_fit_2d, offsets,
+                                            sq_norms, take_rows, unit)
 
 __all__ = [
-    "mean_shift_cube", "track_head", "validate_head", "anchor_head_top", "refine_neck", "refine_torso_axis",
-    "torso_mask", "NeckCoords", "neck_coords", "TorsoShape", "measure_torso",
+    "mean_shift_cube", "track_head", "validate_head", "head_top_reach", "anchor_head_top", "refine_neck",
+    "NeckCoords", "neck_coords", "refine_torso_axis", "torso_mask", "TorsoShape", "measure_torso",
 ]
 
 
@@ -58,9 +58,12 @@ def track_head(pts: np.ndarray, free: np.ndarray, prev: np.ndarray, radius: floa
     """
     c = np.asarray(prev, dtype=np.float64).copy()
     n = 0
+    near = Nearby(pts, c, 2 * radius)  # the steps are short: look among the voxels near the head
     for _ in range(iterations):
-        m = free & in_sphere(pts, c, radius)
-        cul, n = centroid(pts, m)
+        if not near.holds(c, radius):
+            near = Nearby(pts, c, 2 * radius)
+        m = free[near.idx] & in_sphere(near.pts, c, radius)
+        cul, n = centroid(near.pts, m)
         if cul is None:
             break
         vd = cul - c
@@ -107,6 +110,11 @@ def validate_head(head: np.ndarray, prev_head: np.ndarray, cs: np.ndarray, prev_
     return cs + vhat * drl, True
 
 
+def head_top_reach(radius: float, *, column: float = 0.5) -> float:
+    """How far from the head :func:`anchor_head_top` looks (its column's farthest corner), metres."""
+    return radius * float(np.hypot(2.0, column))
+
+
 def anchor_head_top(pts: np.ndarray, free: np.ndarray, head: np.ndarray, up: np.ndarray, radius: float, *,
                     column: float = 0.5, percentile: float = 98.0, min_voxels: int = 5) -> float:
     """Beyond the paper: the head centre one ``radius`` below the top of the body along the spine.
@@ -133,19 +141,54 @@ def refine_neck(pts: np.ndarray, free: np.ndarray, estimate: np.ndarray, radius:
     return (estimate if c is None else c), n
 
 
+@dataclass
+class NeckCoords:
+    """The voxels seen from the neck: ``d`` (M, 3) = pts − neck, ``dd`` (M,) = |d|², and along a unit
+    spine axis ``s`` (M,) = d · axis and ``r2`` (M,) = dd − s², the squared distance from the axis
+    (``s`` and ``r2`` None when no axis was given).
+
+    The torso axis's refinement, the torso's measurement and mask, the neck sphere and the outer
+    cylinder all look from the same neck: its offsets are computed once per frame.
+    """
+
+    d: np.ndarray
+    dd: np.ndarray
+    s: np.ndarray | None = None
+    r2: np.ndarray | None = None
+
+
+def neck_coords(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray | None = None, *,
+                like: NeckCoords | None = None) -> NeckCoords:
+    """:class:`NeckCoords` of ``pts`` (M, 3) from ``neck`` (3,) along the unit ``axis_down`` (3,).
+
+    ``like``: coordinates of the same ``pts`` from the same ``neck`` (any axis): their offsets are reused.
+    ``s`` and ``r2`` are those of ``axis_coords(pts, neck, axis_down)``, bit for bit.
+    """
+    d, dd = (offsets(pts, neck), None) if like is None else (like.d, like.dd)
+    if dd is None:
+        dd = sq_norms(d)
+    if axis_down is None:
+        return NeckCoords(d, dd)
+    s = d @ axis_down
+    return NeckCoords(d, dd, s, dd - s * s)
+
+
 def refine_torso_axis(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down: np.ndarray,
                       length: float, radius: float, *, iterations: int = 6,
-                      tol_rad: float = 0.005) -> tuple[np.ndarray, int]:
+                      tol_rad: float = 0.005, coords: NeckCoords | None = None) -> tuple[np.ndarray, int]:
     """Turn the torso cylinder about its neck cap onto the centre of mass C_t (METHOD §5.3).
 
     ``axis_down`` (3,) unit vector neck → pelvis. Repeats until the axis
     turns less than ``tol_rad``. Returns the refined unit axis and the
-    voxel count in the final cylinder.
+    voxel count in the final cylinder. ``coords``: :func:`neck_coords` of
+    ``pts`` and ``neck`` when already computed (any axis).
     """
     a = unit(axis_down)
     n = 0
+    base = neck_coords(pts, neck) if coords is None else coords
     for _ in range(iterations):
-        s, r2 = axis_coords(pts, neck, a)
+        c = neck_coords(pts, neck, a, like=base)
+        s, r2 = c.s, c.r2
         m = free & (s >= 0) & (s <= length) & (r2 <= radius * radius)
         ct, n = centroid(pts, m)
         if ct is None:
@@ -173,29 +216,6 @@ def torso_mask(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray, length:
     v = d @ fwd
     inside = (u / half_width) ** 2 + (v / half_depth) ** 2 <= 1.0
     return inside & (s >= -top_margin) & (s <= length + bottom_margin)
-
-
-@dataclass
-class NeckCoords:
-    """The voxels seen from the neck: ``d`` (M, 3) = pts − neck, ``dd`` (M,) = |d|², and along the unit
-    spine axis ``s`` (M,) = d · axis and ``r2`` (M,) = dd − s², the squared distance from the axis.
-
-    The torso's measurement and mask, the neck sphere and the outer cylinder all use them (the same
-    neck, the same axis): computed once per frame.
-    """
-
-    d: np.ndarray
-    dd: np.ndarray
-    s: np.ndarray
-    r2: np.ndarray
-
-
-def neck_coords(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray) -> NeckCoords:
-    """:class:`NeckCoords` of ``pts`` (M, 3) from ``neck`` (3,) along the unit ``axis_down`` (3,)."""
-    d = offsets(pts, neck)
-    dd = sq_norms(d)
-    s = d @ axis_down
-    return NeckCoords(d, dd, s, dd - s * s)
 
 
 @dataclass

@@ -19,7 +19,7 @@ from bodypad.models.grid import VoxelGridSpec
 from bodypad.models.skeleton import JOINT_NAMES
 from bodypad.pipeline.fit import limbs as lb
 from bodypad.pipeline.fit import torso as ts
-from bodypad.pipeline.fit.geometry import cross3, in_sphere, offsets, sq_dist, unit
+from bodypad.pipeline.fit.geometry import Nearby, cross3, in_sphere, offsets, sq_dist, unit
 from bodypad.pipeline.fit.init import facing_from_feet, initial_guess
 from bodypad.pipeline.fit.model import LIMBS, PART_INDEX, BodyModel, J
 from bodypad.pipeline.types import FitResult, Hull
@@ -210,26 +210,40 @@ class Tracker:
                                  mode=cfg.head_step_mode, iterations=cfg.head_iterations)
         prev_cs = st.cs
         head, relocated = ts.validate_head(head, prev[J_["head"]], cs, prev_cs, mode=cfg.head_relocate_mode)
+        # the head's column, its sphere and the neck's sphere are looked for among the voxels near the head
+        # (each query on all voxels instead when it reaches beyond them: the same voxels either way; the
+        # column's heights are mat-vec products, a row's the same among any ≥ 2 rows — a lone row would
+        # count fewer than the column's 5 voxels either way)
+        lim = cfg.head_top_anchor * md.head_r
+        near = Nearby(pts, head, lim + max(ts.head_top_reach(md.head_r), md.head_offset.value + md.head_r) + 0.01)
+
+        def local(centre: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+            return (near.pts, free[near.idx], near.idx) if near.holds(centre, radius) else (pts, free, None)
+
         if cfg.head_top_anchor > 0:
             up = unit(head - cs)
-            dz = ts.anchor_head_top(pts, free, head, up, md.head_r)
-            lim = cfg.head_top_anchor * md.head_r
+            p_, f_, _ = local(head, ts.head_top_reach(md.head_r))
+            dz = ts.anchor_head_top(p_, f_, head, up, md.head_r)
             head = head + up * float(np.clip(dz, -lim, lim))
-        hmask = in_sphere(pts, head, md.head_r)
-        nh = int(hmask.sum())
-        labels[hmask] = PART_INDEX["head"]
-        free &= ~hmask
+        p_, _, at = local(head, md.head_r)
+        hidx = np.flatnonzero(in_sphere(p_, head, md.head_r))
+        hidx = hidx if at is None else at[hidx]
+        nh = len(hidx)
+        labels[hidx] = PART_INDEX["head"]
+        free[hidx] = False
         # 5.3 neck and pelvis
         vs = unit(head - cs)
         neck_est = head - vs * md.head_offset.value
-        neck, nn = ts.refine_neck(pts, free, neck_est, md.head_r)
+        p_, f_, _ = local(neck_est, md.head_r)
+        neck, nn = ts.refine_neck(p_, f_, neck_est, md.head_r)
         if cfg.neck_refine == "across":
             neck = neck - float((neck - neck_est) @ vs) * vs
         axis0 = unit(prev[J_["pelvis"]] - prev[J_["neck"]]) if not st.fresh else -vs
+        from_neck = ts.neck_coords(pts, neck)  # the offsets for the torso axis, measurement and mask, the neck sphere
         axis_down, nt = ts.refine_torso_axis(pts, free, neck, axis0, md.torso_length.value, md.torso_r,
-                                             iterations=cfg.torso_iterations)
+                                             iterations=cfg.torso_iterations, coords=from_neck)
         pelvis = neck + axis_down * md.torso_length.value
-        nc = ts.neck_coords(pts, neck, axis_down)  # for the torso's measurement and mask, the neck sphere, the outer cylinder
+        nc = ts.neck_coords(pts, neck, axis_down, like=from_neck)
         shape = ts.measure_torso(pts, free, neck, axis_down, md.torso_length.value, gate_radius=0.3,
                                  bin_m=self.grid.voxel_m, prev_lateral=st.lateral, coords=nc)
         lat = shape.lateral
