@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_cylinder, in_sphere, kmeans2, line_fit_2d,
-                                            offsets, row_sum, sq_dist, sq_norms, take_rows, unit)
+                                            in_cube, median, offsets, row_sum, sq_dist, sq_norms, take_rows, unit,
+                                            xy_dist)
 from bodypad.models.skeleton import JOINT_INDEX as J
 from bodypad.pipeline.fit.limbs import segment_dist2, two_bone, validate_roots
 
@@ -15,6 +16,12 @@ def test_sphere_and_cylinder_masks_select_the_right_points() -> None:
     assert in_sphere(pts, np.zeros(3), 0.1).tolist() == [True, True, False, False, False]
     cyl = in_cylinder(pts, np.zeros(3), np.array([0, 0, 1.0]), 0.1)
     assert cyl.tolist() == [True, True, False, True, False]
+
+
+def _line_fit_2d_plain(xy: np.ndarray) -> tuple[np.ndarray, float, float]:
+    c = xy - xy.mean(axis=0)
+    w, v = np.linalg.eigh(c.T @ c / len(xy))
+    return v[:, 1], float(np.sqrt(max(w[1], 0.0))), float(np.sqrt(max(w[0], 0.0)))
 
 
 def test_column_kernels_equal_the_plain_row_expressions_bit_for_bit() -> None:
@@ -31,6 +38,8 @@ def test_column_kernels_equal_the_plain_row_expressions_bit_for_bit() -> None:
         assert np.array_equal(sq_norms(d), dd) and np.array_equal(sq_dist(pts, c), dd)
         r = float(np.median(np.sqrt(dd))) if n else 1.0
         assert np.array_equal(in_sphere(pts, c, r), dd <= r * r)
+        assert np.array_equal(xy_dist(pts, c), np.linalg.norm(pts[:, :2] - c[:2], axis=1))
+        assert np.array_equal(in_cube(pts, c, r), np.all(np.abs(pts - c) <= r, axis=1))
         s, r2 = axis_coords(pts, c, axis)
         assert np.array_equal(s, d @ axis) and np.array_equal(r2, dd - (d @ axis) ** 2)
         ab = b - c
@@ -46,6 +55,10 @@ def test_column_kernels_equal_the_plain_row_expressions_bit_for_bit() -> None:
         if mask.any():
             assert np.array_equal(centroid(pts, mask)[0], pts[mask].mean(axis=0))
             assert np.array_equal(row_sum(pts[mask][:, :2].copy()), np.add.reduce(pts[mask][:, :2], axis=0))
+        if n > 1:  # odd and even counts
+            assert median(dd) == np.median(dd) and median(dd[1:]) == np.median(dd[1:])
+        xy = np.stack([d @ axis, dd], axis=1)
+        assert all(np.array_equal(a, b) for a, b in zip(line_fit_2d(xy), _line_fit_2d_plain(xy))) if n > 1 else True
         assert np.array_equal(cross3(c, b), np.cross(c, b)) and np.array_equal(cross3(b, [0.0, 0.0, 1.0]), np.cross(b, [0, 0, 1.0]))
         assert np.array_equal(unit(b), b / np.linalg.norm(b)) and np.array_equal(unit(np.zeros(3), fallback=c), c)
 

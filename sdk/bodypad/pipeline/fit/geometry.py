@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 __all__ = [
-    "offsets", "sq_norms", "sq_dist", "take_rows", "row_sum", "cross3", "Nearby", "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords",
+    "offsets", "sq_norms", "sq_dist", "xy_dist", "in_cube", "take_rows", "row_sum", "median", "cross3", "Nearby", "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords",
     "line_fit_2d", "kmeans2", "project_onto_plane", "perpendicular_in_plane", "angle_deg",
 ]
 
@@ -58,6 +58,24 @@ def sq_dist(pts: np.ndarray, centre: np.ndarray) -> np.ndarray:
     return _sq3(pts[:, 0] - centre[0], pts[:, 1] - centre[1], pts[:, 2] - centre[2])
 
 
+def xy_dist(pts: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """(M,) horizontal distance of each point to ``centre``: ``np.linalg.norm(pts[:, :2] - centre[:2], axis=1)``."""
+    x = pts[:, 0] - centre[0]
+    y = pts[:, 1] - centre[1]
+    x *= x
+    y *= y
+    x += y
+    return np.sqrt(x, out=x)
+
+
+def in_cube(pts: np.ndarray, centre: np.ndarray, half: float) -> np.ndarray:
+    """(M,) bool: ``np.all(np.abs(pts - centre) <= half, axis=1)``, a column at a time."""
+    m = np.abs(pts[:, 0] - centre[0]) <= half
+    for k in (1, 2):
+        m &= np.abs(pts[:, k] - centre[k]) <= half
+    return m
+
+
 def take_rows(pts: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """``pts[mask]`` for a boolean row mask (the same rows, in order; ``take`` of the indices is faster)."""
     return pts.take(np.flatnonzero(mask), axis=0)
@@ -67,6 +85,19 @@ def row_sum(a: np.ndarray) -> np.ndarray:
     """``np.add.reduce(a, axis=0)`` of a C-ordered (N, k) array, bit for bit: einsum adds each column in
     row order as that reduction does, without its per-row loop (3-4 times faster on a few hundred rows)."""
     return np.einsum("ij->j", a)
+
+
+def median(x: np.ndarray) -> np.floating:
+    """``np.median`` of a 1-D float array: the middle order statistic, or the mean of the two — the same value,
+    without the generic machinery (a third of the time on a few thousand values)."""
+    n = len(x)
+    if n == 0 or np.isnan(x).any():
+        return np.median(x)
+    h = n // 2
+    if n % 2:
+        return np.partition(x, h)[h]
+    part = np.partition(x, (h - 1, h))
+    return (part[h - 1] + part[h]) / 2
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -151,8 +182,11 @@ def line_fit_2d(xy: np.ndarray) -> tuple[np.ndarray, float, float]:
     across it (metres). The direction's sign is arbitrary.
     """
     n = len(xy)
-    c = xy - (row_sum(xy) / n if n else xy.mean(axis=0))
-    cov = c.T @ c / max(len(xy), 1)
+    mean = row_sum(xy) / n if n else xy.mean(axis=0)
+    c = np.empty((n, 2))  # xy - mean, a column at a time
+    for k in range(2):
+        np.subtract(xy[:, k], mean[k], out=c[:, k])
+    cov = c.T @ c / max(n, 1)
     w, v = np.linalg.eigh(cov)
     return v[:, 1], float(np.sqrt(max(w[1], 0.0))), float(np.sqrt(max(w[0], 0.0)))
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bodypad.models.config.fit import FitConfig
-from bodypad.pipeline.fit.geometry import centroid, cross3, unit
+from bodypad.pipeline.fit.geometry import centroid, cross3, in_cube, take_rows, unit, xy_dist
 from bodypad.pipeline.fit.model import BodyModel
 
 __all__ = ["InitGuess", "initial_guess", "facing_from_feet"]
@@ -90,24 +90,24 @@ def _guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None, stature_
     head, n = centroid(pts, top)
     if head is None or n < 5:
         return None
-    spread = np.linalg.norm(pts[top, :2] - head[:2], axis=1)
+    spread = xy_dist(take_rows(pts, top), head)
     if float(np.percentile(spread, 95)) > config.init_head_spread_m:
         return None
     if column:  # the head stands free at its height: around it (to 35 cm) only arms, not a mass (a flooded hull)
         slab = z >= float(head[2]) - r_head
-        d_xy = np.linalg.norm(pts[:, :2] - head[:2], axis=1)
+        d_xy = xy_dist(pts, head)
         ring = int(np.count_nonzero(slab & (d_xy > _HEAD_COLUMN_M) & (d_xy <= 0.35)))
         if ring > _MAX_RING_TO_HEAD * max(int(np.count_nonzero(slab & (d_xy <= _HEAD_COLUMN_M))), 1):
             return None
     # The torso centre: the middle slab near the head's vertical line.
-    near = np.linalg.norm(pts[:, :2] - head[:2], axis=1) <= 0.3
+    near = (d_xy if column else xy_dist(pts, head)) <= 0.3
     mid = near & (z >= zmin + 0.5 * L) & (z <= zmin + 0.72 * L)
     cs, nm = centroid(pts, mid)
     if cs is None or nm < 20:
         return None
     # Neck: a cube of side 2 R_head at the head's xy, height L − 2 R_head.
     cube_c = np.array([head[0], head[1], zmin + L - 2 * r_head])
-    neck, nn = centroid(pts, np.all(np.abs(pts - cube_c) <= r_head, axis=1))
+    neck, nn = centroid(pts, in_cube(pts, cube_c, r_head))
     if neck is None:
         return None
     from bodypad.pipeline.fit.model import PROPORTIONS
@@ -147,7 +147,7 @@ def _find_head(pts: np.ndarray, z: np.ndarray, zmin: float, config: FitConfig,
     col = np.zeros(len(pts), bool)
     top_z = zmax
     for _ in range(iterations):
-        col = np.linalg.norm(pts[:, :2] - c, axis=1) <= radius
+        col = xy_dist(pts, c) <= radius
         if col.sum() < 20:
             return None
         top_z = float(z[col].max())
@@ -167,7 +167,7 @@ def facing_from_feet(pts: np.ndarray, floor_z: float, lateral: np.ndarray, pelvi
     left-right direction found by the torso's line fit.
     """
     z = pts[:, 2] - floor_z
-    near = np.linalg.norm(pts[:, :2] - pelvis[:2], axis=1) <= 0.6
+    near = xy_dist(pts, pelvis) <= 0.6
     foot, nf = centroid(pts, near & (z <= foot_slab_m))
     shin, ns = centroid(pts, near & (z >= shin_slab[0]) & (z <= shin_slab[1]))
     if foot is None or shin is None or nf < 5 or ns < 5:

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_sphere, line_fit_2d, offsets,
-                                            sq_norms, take_rows, unit)
+from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_cube, in_sphere, line_fit_2d,
+                                            median, offsets, sq_norms, take_rows, unit)
 
 __all__ = [
     "mean_shift_cube", "track_head", "validate_head", "head_top_reach", "anchor_head_top", "refine_neck",
@@ -28,7 +28,7 @@ def mean_shift_cube(pts: np.ndarray, centre: np.ndarray, half: float, *, iterati
     c = np.asarray(centre, dtype=np.float64).copy()
     n = 0
     for _ in range(iterations):
-        m = _in_cube(pts, c, half)
+        m = in_cube(pts, c, half)
         new, n = centroid(pts, m)
         if new is None:
             break
@@ -37,14 +37,6 @@ def mean_shift_cube(pts: np.ndarray, centre: np.ndarray, half: float, *, iterati
         if shift < tol:
             break
     return c, n
-
-
-def _in_cube(pts: np.ndarray, centre: np.ndarray, half: float) -> np.ndarray:
-    """(M,) bool: ``np.all(np.abs(pts - centre) <= half, axis=1)``, a column at a time."""
-    m = np.abs(pts[:, 0] - centre[0]) <= half
-    for k in (1, 2):
-        m &= np.abs(pts[:, k] - centre[k]) <= half
-    return m
 
 
 def track_head(pts: np.ndarray, free: np.ndarray, prev: np.ndarray, radius: float, prev_count: int, *,
@@ -270,8 +262,8 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
     fwd = cross3(lat, -axis_down)
     u = d @ lat
     v = d @ fwd
-    width = _central_run(u - np.median(u), bin_m)
-    depth = _central_run(v - np.median(v), bin_m)
+    width = _central_run(u - median(u), bin_m)
+    depth = _central_run(v - median(v), bin_m)
     return TorsoShape(lat, 0.5 * width, 0.5 * depth, sd_along / max(sd_across, 1e-6))
 
 
