@@ -78,7 +78,7 @@ def in_cube(pts: np.ndarray, centre: np.ndarray, half: float) -> np.ndarray:
 
 def take_rows(pts: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """``pts[mask]`` for a boolean row mask (the same rows, in order; ``take`` of the indices is faster)."""
-    return pts.take(np.flatnonzero(mask), axis=0)
+    return pts.take(mask.nonzero()[0], axis=0)  # np.flatnonzero of a 1-D mask, without its wrapper
 
 
 def row_sum(a: np.ndarray) -> np.ndarray:
@@ -129,8 +129,11 @@ class Nearby:
 
 def unit(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
     """``v / |v|`` for a (3,) vector; ``fallback`` (default +z) when |v| is ~0."""
-    x = np.asarray(v).ravel(order="K")
-    n = math.sqrt(x.dot(x)) if x.dtype == np.float64 else float(np.linalg.norm(v))  # np.linalg.norm's own sum
+    if isinstance(v, np.ndarray) and v.dtype == np.float64 and v.ndim == 1 and v.flags.c_contiguous:
+        n = math.sqrt(v.dot(v))  # what np.linalg.norm computes for such a vector
+        if n >= 1e-9:
+            return v / n
+    n = float(np.linalg.norm(v))
     if n < 1e-9:
         return (UP if fallback is None else fallback).astype(np.float64).copy()
     return np.asarray(v, dtype=np.float64) / n
