@@ -150,6 +150,15 @@ def test_a_finer_grid_is_fitted_at_the_20mm_density_and_every_voxel_is_labelled(
     assert Tracker(FitConfig(), GRID)._subset(30_000) is None  # at 20 mm: every voxel (up to max_points)
     assert Tracker(FitConfig(fit_voxel_m=0.0), fine)._subset(30_000) is None  # 0: every voxel
     assert len(Tracker(FitConfig(), GRID)._subset(50_000)) == 40_000  # max_points still caps
+    # a skipped voxel takes the label of the kept one before it (the first kept one's before it)
+    from bodypad.pipeline.fit.tracker import _spread_labels
+
+    rng = np.random.default_rng(4)
+    for m, n in ((80_000, 10_000), (50, 1), (50, 50), (7, 3)):
+        keep = np.sort(rng.choice(m, n, replace=False))
+        sub = rng.integers(-1, 10, n).astype(np.int8)
+        assert np.array_equal(_spread_labels(sub, keep, m),
+                              sub[np.maximum(np.searchsorted(keep, np.arange(m), side="right") - 1, 0)])
     # a hull carved at 10 mm: fitted on the subsample, labels for every voxel, the same skeleton
     frames = [skeleton(**_arms(1.0))] * 5 + [skeleton(**_arms(1 - i / 10)) for i in range(11)]
     for i, j in enumerate(frames):

@@ -48,6 +48,17 @@ class _State:
     facing: float = 0.0  # decaying sum of front/back votes (positive: the lateral's sign is right)
 
 
+def _spread_labels(sub_labels: np.ndarray, keep: np.ndarray, m: int) -> np.ndarray:
+    """(m,) labels of all voxels from those of the kept ones (``keep`` sorted indices, ``sub_labels`` theirs).
+
+    Voxels are in grid order, so a skipped voxel takes the label of the kept one just before it (the first
+    kept one's before it): ``sub_labels[max(searchsorted(keep, i, 'right') - 1, 0)]``, as runs.
+    """
+    runs = np.diff(keep, append=m)
+    runs[0] += keep[0]
+    return np.repeat(sub_labels, runs)
+
+
 class Tracker:
     """Fits the body model to one voxel hull per frame and tracks it.
 
@@ -116,11 +127,7 @@ class Tracker:
         self._stride = m / len(keep) if keep is not None else 1.0
         sub = pts[keep] if keep is not None else pts
         joints, conf, sub_labels, ok = self._fit(sub, t)
-        if keep is not None:
-            # voxels are in grid order, so a skipped voxel takes the label of the kept one just before it
-            labels = sub_labels[np.maximum(np.searchsorted(keep, np.arange(m), side="right") - 1, 0)]
-        else:
-            labels = sub_labels
+        labels = sub_labels if keep is None else _spread_labels(sub_labels, keep, m)
         if not ok:
             self._bad += 1
             if self._bad >= self.config.lost_after_frames:
