@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import centroid, in_cylinder, in_sphere, kmeans2, line_fit_2d
+from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_cylinder, in_sphere, kmeans2, line_fit_2d,
+                                            in_cube, median, offsets, row_sum, sq_dist, sq_norms, take_rows, unit,
+                                            xy_dist)
 from bodypad.models.skeleton import JOINT_INDEX as J
 from bodypad.pipeline.fit.limbs import segment_dist2, two_bone, validate_roots
 
@@ -14,6 +16,72 @@ def test_sphere_and_cylinder_masks_select_the_right_points() -> None:
     assert in_sphere(pts, np.zeros(3), 0.1).tolist() == [True, True, False, False, False]
     cyl = in_cylinder(pts, np.zeros(3), np.array([0, 0, 1.0]), 0.1)
     assert cyl.tolist() == [True, True, False, True, False]
+
+
+def _line_fit_2d_plain(xy: np.ndarray) -> tuple[np.ndarray, float, float]:
+    c = xy - xy.mean(axis=0)
+    w, v = np.linalg.eigh(c.T @ c / len(xy))
+    return v[:, 1], float(np.sqrt(max(w[1], 0.0))), float(np.sqrt(max(w[0], 0.0)))
+
+
+def test_column_kernels_equal_the_plain_row_expressions_bit_for_bit() -> None:
+    # the helpers work a column at a time for speed; the fit's results must not move by a single bit
+    rng = np.random.default_rng(7)
+    for n in (0, 1, 2, 3, 5, 17, 1000, 20011):
+        scale = rng.choice([0.01, 1.0, 3.0])
+        pts = rng.normal(size=(n, 3)) * scale + rng.normal(size=3)
+        c, b = rng.normal(size=3) * scale, rng.normal(size=3)
+        axis = b / np.linalg.norm(b)
+        d = pts - c
+        dd = np.einsum("ij,ij->i", d, d)
+        assert np.array_equal(offsets(pts, c), d) and offsets(pts, c).flags.c_contiguous
+        assert np.array_equal(sq_norms(d), dd) and np.array_equal(sq_dist(pts, c), dd)
+        r = float(np.median(np.sqrt(dd))) if n else 1.0
+        assert np.array_equal(in_sphere(pts, c, r), dd <= r * r)
+        assert np.array_equal(xy_dist(pts, c), np.linalg.norm(pts[:, :2] - c[:2], axis=1))
+        assert np.array_equal(in_cube(pts, c, r), np.all(np.abs(pts - c) <= r, axis=1))
+        s, r2 = axis_coords(pts, c, axis)
+        assert np.array_equal(s, d @ axis) and np.array_equal(r2, dd - (d @ axis) ** 2)
+        ab = b - c
+        t = np.clip((d @ ab) / float(ab @ ab), 0.0, 1.0)
+        assert np.array_equal(segment_dist2(pts, c, b), dd - 2 * t * (d @ ab) + t * t * float(ab @ ab))
+        assert np.array_equal(segment_dist2(pts, c, c), dd)
+        mask = dd <= r * r
+        assert np.array_equal(take_rows(pts, mask), pts[mask])
+        # a row's mat-vec product does not depend on the other rows (the head column's query on a Nearby
+        # subset relies on it); a single row goes another way in numpy (as a dot product) and may differ
+        if mask.sum() >= 2:
+            assert np.array_equal((d @ axis)[mask], offsets(pts[mask], c) @ axis)
+        if mask.any():
+            assert np.array_equal(centroid(pts, mask)[0], pts[mask].mean(axis=0))
+            assert np.array_equal(row_sum(pts[mask][:, :2].copy()), np.add.reduce(pts[mask][:, :2], axis=0))
+        if n > 1:  # odd and even counts
+            assert median(dd) == np.median(dd) and median(dd[1:]) == np.median(dd[1:])
+        xy = np.stack([d @ axis, dd], axis=1)
+        assert all(np.array_equal(a, b) for a, b in zip(line_fit_2d(xy), _line_fit_2d_plain(xy))) if n > 1 else True
+        assert np.array_equal(cross3(c, b), np.cross(c, b)) and np.array_equal(cross3(b, [0.0, 0.0, 1.0]), np.cross(b, [0, 0, 1.0]))
+        assert np.array_equal(unit(b), b / np.linalg.norm(b)) and np.array_equal(unit(np.zeros(3), fallback=c), c)
+
+
+def test_a_query_that_nearby_holds_selects_the_same_points_as_on_all() -> None:
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-1, 1, (5000, 3))
+    near = Nearby(pts, np.zeros(3), 0.5)
+    assert np.array_equal(near.idx, np.flatnonzero(np.linalg.norm(pts, axis=1) <= 0.5))
+    held = 0
+    for _ in range(200):
+        c, r = rng.uniform(-0.4, 0.4, 3), rng.uniform(0.01, 0.4)
+        if not near.holds(c, r):
+            assert np.linalg.norm(c) + r > 0.5 - 1e-6
+            continue
+        held += 1
+        full = in_sphere(pts, c, r)
+        assert np.array_equal(near.idx[in_sphere(near.pts, c, r)], np.flatnonzero(full))
+        if full.any():
+            assert np.array_equal(centroid(near.pts, in_sphere(near.pts, c, r))[0], centroid(pts, full)[0])
+    assert held > 20
+    # a sphere reaching out of the ball is not held (its points outside would be missed)
+    assert not near.holds(np.array([0.3, 0, 0]), 0.25)
 
 
 def test_centroid_of_nothing_is_none() -> None:

@@ -2,22 +2,137 @@
 
 Every function takes voxel centres as an (M, 3) float array (metres, world,
 z up) and returns boolean masks or points; no Python loops over voxels.
+
+Speed (the fitter runs these ~100 times a frame): numpy is slow on rows of
+three — ``pts - c`` and ``np.einsum("ij,ij->i", d, d)`` loop per row — and
+on boolean row selection, so the helpers work column by column
+(:func:`offsets`, :func:`sq_norms`, :func:`take_rows`). They compute the very
+same floating-point operations in the same order, so every result is bit
+for bit the one of the plain expressions (tests/fit/test_geometry.py).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 __all__ = [
-    "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords", "line_fit_2d", "kmeans2",
-    "project_onto_plane", "perpendicular_in_plane", "angle_deg",
+    "offsets", "sq_norms", "sq_dist", "xy_dist", "in_cube", "take_rows", "row_sum", "median", "cross3", "Nearby", "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords",
+    "line_fit_2d", "kmeans2", "project_onto_plane", "perpendicular_in_plane", "angle_deg",
 ]
 
 UP = np.array([0.0, 0.0, 1.0])
 
 
+def offsets(pts: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    """(M, 3) C-ordered ``pts - origin``: the same values, filled a column at a time."""
+    d = np.empty((len(pts), 3))
+    for k in range(3):
+        np.subtract(pts[:, k], origin[k], out=d[:, k])
+    return d
+
+
+def _sq3(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """x² + z² + y² in that order, in place in ``x`` (which it returns) — the order in which
+    ``np.einsum("ij,ij->i", d, d)`` adds a row of three, so the sums are bit-identical."""
+    x *= x
+    z *= z
+    x += z
+    y *= y
+    x += y
+    return x
+
+
+def sq_norms(d: np.ndarray) -> np.ndarray:
+    """(M,) squared length of each row of (M, 3) ``d``; bit-identical to ``np.einsum("ij,ij->i", d, d)``."""
+    x, y, z = d[:, 0], d[:, 1], d[:, 2]
+    out = x * x
+    out += z * z
+    out += y * y
+    return out
+
+
+def sq_dist(pts: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """(M,) squared distance of each point to ``centre`` (3,): ``sq_norms(pts - centre)``."""
+    return _sq3(pts[:, 0] - centre[0], pts[:, 1] - centre[1], pts[:, 2] - centre[2])
+
+
+def xy_dist(pts: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """(M,) horizontal distance of each point to ``centre``: ``np.linalg.norm(pts[:, :2] - centre[:2], axis=1)``."""
+    x = pts[:, 0] - centre[0]
+    y = pts[:, 1] - centre[1]
+    x *= x
+    y *= y
+    x += y
+    return np.sqrt(x, out=x)
+
+
+def in_cube(pts: np.ndarray, centre: np.ndarray, half: float) -> np.ndarray:
+    """(M,) bool: ``np.all(np.abs(pts - centre) <= half, axis=1)``, a column at a time."""
+    m = np.abs(pts[:, 0] - centre[0]) <= half
+    for k in (1, 2):
+        m &= np.abs(pts[:, k] - centre[k]) <= half
+    return m
+
+
+def take_rows(pts: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """``pts[mask]`` for a boolean row mask (the same rows, in order; ``take`` of the indices is faster)."""
+    return pts.take(mask.nonzero()[0], axis=0)  # np.flatnonzero of a 1-D mask, without its wrapper
+
+
+def row_sum(a: np.ndarray) -> np.ndarray:
+    """``np.add.reduce(a, axis=0)`` of a C-ordered (N, k) array, bit for bit: einsum adds each column in
+    row order as that reduction does, without its per-row loop (3-4 times faster on a few hundred rows)."""
+    return np.einsum("ij->j", a)
+
+
+def median(x: np.ndarray) -> np.floating:
+    """``np.median`` of a 1-D float array: the middle order statistic, or the mean of the two — the same value,
+    without the generic machinery (a third of the time on a few thousand values)."""
+    n = len(x)
+    if n == 0 or np.isnan(x).any():
+        return np.median(x)
+    h = n // 2
+    if n % 2:
+        return np.partition(x, h)[h]
+    part = np.partition(x, (h - 1, h))
+    return (part[h - 1] + part[h]) / 2
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.cross`` of two (3,) vectors — the same products and differences — without its general-case overhead."""
+    a0, a1, a2 = map(float, a)
+    b0, b1, b2 = map(float, b)
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
+class Nearby:
+    """The points within ``radius`` of ``centre``: ``idx`` (K,) their indices, ascending, and ``pts`` (K, 3).
+
+    For a run of small queries about one place (the head's sphere steps, its column, the neck's
+    sphere): a query whose region lies inside the ball (:meth:`holds`) selects from these exactly the
+    points, in the same order, that it selects from all — the same counts and centroids, bit for
+    bit — at a fraction of the cost.
+    """
+
+    def __init__(self, pts: np.ndarray, centre: np.ndarray, radius: float) -> None:
+        self.centre = np.array(centre, dtype=np.float64)
+        self.radius = float(radius)
+        self.idx = np.flatnonzero(in_sphere(pts, self.centre, self.radius))
+        self.pts = pts.take(self.idx, axis=0)
+
+    def holds(self, centre: np.ndarray, radius: float) -> bool:
+        """Every point within ``radius`` of ``centre`` is among these (a micrometre's margin for rounding)."""
+        return float(np.linalg.norm(np.asarray(centre) - self.centre)) + radius <= self.radius - 1e-6
+
+
 def unit(v: np.ndarray, fallback: np.ndarray | None = None) -> np.ndarray:
     """``v / |v|`` for a (3,) vector; ``fallback`` (default +z) when |v| is ~0."""
+    if isinstance(v, np.ndarray) and v.dtype == np.float64 and v.ndim == 1 and v.flags.c_contiguous:
+        n = math.sqrt(v.dot(v))  # what np.linalg.norm computes for such a vector
+        if n >= 1e-9:
+            return v / n
     n = float(np.linalg.norm(v))
     if n < 1e-9:
         return (UP if fallback is None else fallback).astype(np.float64).copy()
@@ -32,15 +147,15 @@ def angle_deg(a: np.ndarray, b: np.ndarray) -> float:
 
 def in_sphere(pts: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
     """(M,) bool: points within ``radius`` metres of ``centre`` (3,)."""
-    d = pts - centre
-    return np.einsum("ij,ij->i", d, d) <= radius * radius
+    return sq_dist(pts, centre) <= radius * radius
 
 
 def axis_coords(pts: np.ndarray, origin: np.ndarray, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Coordinates along a unit ``axis`` from ``origin``: (M,) along, (M,) squared distance from the axis."""
-    d = pts - origin
+    d = offsets(pts, origin)
     s = d @ axis
-    r2 = np.einsum("ij,ij->i", d, d) - s * s
+    r2 = sq_norms(d)
+    r2 -= s * s
     return s, r2
 
 
@@ -56,11 +171,11 @@ def in_cylinder(pts: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) ->
 
 def centroid(pts: np.ndarray, mask: np.ndarray | None = None) -> tuple[np.ndarray | None, int]:
     """Mean of the (masked) points (3,) and how many there were; (None, 0) when none."""
-    sel = pts if mask is None else pts[mask]
+    sel = pts if mask is None else take_rows(pts, mask)
     n = len(sel)
     if n == 0:
         return None, 0
-    return sel.mean(axis=0), n
+    return row_sum(sel) / n, n  # what sel.mean(axis=0) computes, bit for bit
 
 
 def line_fit_2d(xy: np.ndarray) -> tuple[np.ndarray, float, float]:
@@ -69,8 +184,12 @@ def line_fit_2d(xy: np.ndarray) -> tuple[np.ndarray, float, float]:
     Returns its unit direction (2,), and the standard deviations along and
     across it (metres). The direction's sign is arbitrary.
     """
-    c = xy - xy.mean(axis=0)
-    cov = c.T @ c / max(len(xy), 1)
+    n = len(xy)
+    mean = row_sum(xy) / n if n else xy.mean(axis=0)
+    c = np.empty((n, 2))  # xy - mean, a column at a time
+    for k in range(2):
+        np.subtract(xy[:, k], mean[k], out=c[:, k])
+    cov = c.T @ c / max(n, 1)
     w, v = np.linalg.eigh(cov)
     return v[:, 1], float(np.sqrt(max(w[1], 0.0))), float(np.sqrt(max(w[0], 0.0)))
 
@@ -84,13 +203,13 @@ def kmeans2(pts: np.ndarray, seeds: np.ndarray, *, iterations: int = 8) -> tuple
     centres = np.asarray(seeds, dtype=np.float64).copy()
     lab = np.zeros(len(pts), dtype=np.int64)
     for _ in range(iterations):
-        d0 = np.einsum("ij,ij->i", pts - centres[0], pts - centres[0])
-        d1 = np.einsum("ij,ij->i", pts - centres[1], pts - centres[1])
+        d0 = sq_dist(pts, centres[0])
+        d1 = sq_dist(pts, centres[1])
         new = (d1 < d0).astype(np.int64)
         for k in (0, 1):
             m = new == k
             if m.any():
-                centres[k] = pts[m].mean(axis=0)
+                centres[k] = centroid(pts, m)[0]
         if np.array_equal(new, lab):
             lab = new
             break

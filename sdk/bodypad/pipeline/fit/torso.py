@@ -10,11 +10,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import axis_coords, centroid, in_sphere, line_fit_2d, unit
+from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_cube, in_sphere, line_fit_2d,
+                                            median, offsets, sq_norms, take_rows, unit)
 
 __all__ = [
-    "mean_shift_cube", "track_head", "validate_head", "anchor_head_top", "refine_neck", "refine_torso_axis",
-    "torso_mask", "TorsoShape", "measure_torso",
+    "mean_shift_cube", "track_head", "validate_head", "head_top_reach", "anchor_head_top", "refine_neck",
+    "NeckCoords", "neck_coords", "refine_torso_axis", "torso_mask", "TorsoShape", "measure_torso",
 ]
 
 
@@ -27,7 +28,7 @@ def mean_shift_cube(pts: np.ndarray, centre: np.ndarray, half: float, *, iterati
     c = np.asarray(centre, dtype=np.float64).copy()
     n = 0
     for _ in range(iterations):
-        m = np.all(np.abs(pts - c) <= half, axis=1)
+        m = in_cube(pts, c, half)
         new, n = centroid(pts, m)
         if new is None:
             break
@@ -49,9 +50,12 @@ def track_head(pts: np.ndarray, free: np.ndarray, prev: np.ndarray, radius: floa
     """
     c = np.asarray(prev, dtype=np.float64).copy()
     n = 0
+    near = Nearby(pts, c, 2 * radius)  # the steps are short: look among the voxels near the head
     for _ in range(iterations):
-        m = free & in_sphere(pts, c, radius)
-        cul, n = centroid(pts, m)
+        if not near.holds(c, radius):
+            near = Nearby(pts, c, 2 * radius)
+        m = free[near.idx] & in_sphere(near.pts, c, radius)
+        cul, n = centroid(near.pts, m)
         if cul is None:
             break
         vd = cul - c
@@ -98,6 +102,11 @@ def validate_head(head: np.ndarray, prev_head: np.ndarray, cs: np.ndarray, prev_
     return cs + vhat * drl, True
 
 
+def head_top_reach(radius: float, *, column: float = 0.5) -> float:
+    """How far from the head :func:`anchor_head_top` looks (its column's farthest corner), metres."""
+    return radius * float(np.hypot(2.0, column))
+
+
 def anchor_head_top(pts: np.ndarray, free: np.ndarray, head: np.ndarray, up: np.ndarray, radius: float, *,
                     column: float = 0.5, percentile: float = 98.0, min_voxels: int = 5) -> float:
     """Beyond the paper: the head centre one ``radius`` below the top of the body along the spine.
@@ -111,9 +120,7 @@ def anchor_head_top(pts: np.ndarray, free: np.ndarray, head: np.ndarray, up: np.
     column's heights, searched within 2·radius of the head); 0.0 when the
     column has too few voxels.
     """
-    d = pts - head
-    h = d @ up
-    r2 = np.einsum("ij,ij->i", d, d) - h * h
+    h, r2 = axis_coords(pts, head, up)
     m = free & (r2 <= (column * radius) ** 2) & (h >= -radius) & (h <= 2.0 * radius)
     if int(m.sum()) < min_voxels:
         return 0.0
@@ -126,19 +133,54 @@ def refine_neck(pts: np.ndarray, free: np.ndarray, estimate: np.ndarray, radius:
     return (estimate if c is None else c), n
 
 
+@dataclass
+class NeckCoords:
+    """The voxels seen from the neck: ``d`` (M, 3) = pts − neck, ``dd`` (M,) = |d|², and along a unit
+    spine axis ``s`` (M,) = d · axis and ``r2`` (M,) = dd − s², the squared distance from the axis
+    (``s`` and ``r2`` None when no axis was given).
+
+    The torso axis's refinement, the torso's measurement and mask, the neck sphere and the outer
+    cylinder all look from the same neck: its offsets are computed once per frame.
+    """
+
+    d: np.ndarray
+    dd: np.ndarray
+    s: np.ndarray | None = None
+    r2: np.ndarray | None = None
+
+
+def neck_coords(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray | None = None, *,
+                like: NeckCoords | None = None) -> NeckCoords:
+    """:class:`NeckCoords` of ``pts`` (M, 3) from ``neck`` (3,) along the unit ``axis_down`` (3,).
+
+    ``like``: coordinates of the same ``pts`` from the same ``neck`` (any axis): their offsets are reused.
+    ``s`` and ``r2`` are those of ``axis_coords(pts, neck, axis_down)``, bit for bit.
+    """
+    d, dd = (offsets(pts, neck), None) if like is None else (like.d, like.dd)
+    if dd is None:
+        dd = sq_norms(d)
+    if axis_down is None:
+        return NeckCoords(d, dd)
+    s = d @ axis_down
+    return NeckCoords(d, dd, s, dd - s * s)
+
+
 def refine_torso_axis(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down: np.ndarray,
                       length: float, radius: float, *, iterations: int = 6,
-                      tol_rad: float = 0.005) -> tuple[np.ndarray, int]:
+                      tol_rad: float = 0.005, coords: NeckCoords | None = None) -> tuple[np.ndarray, int]:
     """Turn the torso cylinder about its neck cap onto the centre of mass C_t (METHOD §5.3).
 
     ``axis_down`` (3,) unit vector neck → pelvis. Repeats until the axis
     turns less than ``tol_rad``. Returns the refined unit axis and the
-    voxel count in the final cylinder.
+    voxel count in the final cylinder. ``coords``: :func:`neck_coords` of
+    ``pts`` and ``neck`` when already computed (any axis).
     """
     a = unit(axis_down)
     n = 0
+    base = neck_coords(pts, neck) if coords is None else coords
     for _ in range(iterations):
-        s, r2 = axis_coords(pts, neck, a)
+        c = neck_coords(pts, neck, a, like=base)
+        s, r2 = c.s, c.r2
         m = free & (s >= 0) & (s <= length) & (r2 <= radius * radius)
         ct, n = centroid(pts, m)
         if ct is None:
@@ -153,12 +195,16 @@ def refine_torso_axis(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_
 
 def torso_mask(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray, length: float,
                lateral: np.ndarray, half_width: float, half_depth: float, *,
-               top_margin: float = 0.0, bottom_margin: float = 0.0) -> np.ndarray:
-    """(M,) bool: inside the torso's elliptic cylinder (left-right half axis ``half_width``)."""
-    d = pts - neck
-    s = d @ axis_down
+               top_margin: float = 0.0, bottom_margin: float = 0.0,
+               coords: NeckCoords | None = None) -> np.ndarray:
+    """(M,) bool: inside the torso's elliptic cylinder (left-right half axis ``half_width``).
+
+    ``coords``: :func:`neck_coords` of ``pts``, ``neck`` and ``axis_down`` when already computed.
+    """
+    c = neck_coords(pts, neck, axis_down) if coords is None else coords
+    d, s = c.d, c.s
     u = d @ lateral
-    fwd = np.cross(lateral, -axis_down)
+    fwd = cross3(lateral, -axis_down)
     v = d @ fwd
     inside = (u / half_width) ** 2 + (v / half_depth) ** 2 <= 1.0
     return inside & (s >= -top_margin) & (s <= length + bottom_margin)
@@ -174,17 +220,17 @@ class TorsoShape:
     elongation: float
 
 
-def _projected(pts: np.ndarray, origin: np.ndarray, axis_down: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Orthonormal basis (e1, e2) of the plane ⟂ axis and (N, 2) coordinates of ``pts`` in it."""
-    e1 = unit(np.cross(axis_down, [1.0, 0.0, 0.0]) if abs(axis_down[0]) < 0.9 else np.cross(axis_down, [0.0, 1.0, 0.0]))
-    e2 = np.cross(axis_down, e1)
-    d = pts - origin
+def _projected(d: np.ndarray, axis_down: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Orthonormal basis (e1, e2) of the plane ⟂ axis and (N, 2) coordinates in it of the offsets ``d`` (N, 3)."""
+    e1 = unit(cross3(axis_down, [1.0, 0.0, 0.0]) if abs(axis_down[0]) < 0.9 else cross3(axis_down, [0.0, 1.0, 0.0]))
+    e2 = cross3(axis_down, e1)
     return np.stack([e1, e2]), np.stack([d @ e1, d @ e2], axis=1)
 
 
 def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down: np.ndarray, length: float,
                   *, gate_radius: float, bin_m: float, prev_lateral: np.ndarray | None = None,
-                  upper: tuple[float, float] = (0.1, 0.5), lower: tuple[float, float] = (0.5, 0.95)) -> TorsoShape:
+                  upper: tuple[float, float] = (0.1, 0.5), lower: tuple[float, float] = (0.5, 0.95),
+                  coords: NeckCoords | None = None) -> TorsoShape:
     """Torso orientation and size from projected slices (METHOD §5.3).
 
     The non-head voxels of the slab between the neck and mid-torso (``upper``
@@ -194,12 +240,14 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
     into that orientation; the central contiguous run of occupied ``bin_m``
     bins along each axis (so that arms beside the torso, separated by a gap,
     are not counted) gives the width and the depth.
-    ``prev_lateral`` fixes the line's sign (continuity).
+    ``prev_lateral`` fixes the line's sign (continuity). ``coords``: :func:`neck_coords` of ``pts``,
+    ``neck`` and ``axis_down`` when already computed.
     """
-    s, r2 = axis_coords(pts, neck, axis_down)
+    c = neck_coords(pts, neck, axis_down) if coords is None else coords
+    s, r2 = c.s, c.r2
     gate = free & (r2 <= gate_radius * gate_radius)
     up = gate & (s >= upper[0] * length) & (s <= upper[1] * length)
-    basis, xy = _projected(pts[up], neck, axis_down)
+    basis, xy = _projected(take_rows(c.d, up), axis_down)
     if len(xy) < 10:
         lat = prev_lateral if prev_lateral is not None else np.array([1.0, 0.0, 0.0])
         return TorsoShape(lat, None, None, 1.0)
@@ -208,27 +256,28 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
     if prev_lateral is not None and float(np.dot(lat, prev_lateral)) < 0:
         lat = -lat
     lo = gate & (s >= lower[0] * length) & (s <= lower[1] * length)
-    d = pts[lo] - neck
+    d = take_rows(c.d, lo)
     if len(d) < 10:
         return TorsoShape(lat, None, None, sd_along / max(sd_across, 1e-6))
-    fwd = np.cross(lat, -axis_down)
+    fwd = cross3(lat, -axis_down)
     u = d @ lat
     v = d @ fwd
-    width = _central_run(u - np.median(u), bin_m)
-    depth = _central_run(v - np.median(v), bin_m)
+    width = _central_run(u - median(u), bin_m)
+    depth = _central_run(v - median(v), bin_m)
     return TorsoShape(lat, 0.5 * width, 0.5 * depth, sd_along / max(sd_across, 1e-6))
 
 
 def _central_run(x: np.ndarray, bin_m: float) -> float:
     """Length (metres) of the contiguous run of occupied bins of ``x`` (N,) that holds 0."""
     k = np.round(x / bin_m).astype(np.int64)
-    occ = set(np.unique(k).tolist())
-    if 0 not in occ:
+    first = int(k.min())
+    occ = np.zeros(int(k.max()) - first + 1, bool)
+    occ[k - first] = True
+    zero = -first  # where bin 0 is in occ
+    if not (0 <= zero < len(occ) and occ[zero]):
         return float(np.percentile(x, 98) - np.percentile(x, 2))
-    hi = 0
-    while hi + 1 in occ:
-        hi += 1
-    lo = 0
-    while lo - 1 in occ:
-        lo -= 1
+    gaps = np.flatnonzero(~occ)
+    above, below = gaps[gaps > zero], gaps[gaps < zero]
+    hi = (int(above[0]) if len(above) else len(occ)) - 1 - zero
+    lo = (int(below[-1]) if len(below) else -1) + 1 - zero
     return float((hi - lo + 1) * bin_m)

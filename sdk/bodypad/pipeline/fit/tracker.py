@@ -19,7 +19,7 @@ from bodypad.models.grid import VoxelGridSpec
 from bodypad.models.skeleton import JOINT_NAMES
 from bodypad.pipeline.fit import limbs as lb
 from bodypad.pipeline.fit import torso as ts
-from bodypad.pipeline.fit.geometry import axis_coords, in_sphere, unit
+from bodypad.pipeline.fit.geometry import Nearby, cross3, in_sphere, offsets, sq_dist, unit
 from bodypad.pipeline.fit.init import facing_from_feet, initial_guess
 from bodypad.pipeline.fit.model import LIMBS, PART_INDEX, BodyModel, J
 from bodypad.pipeline.types import FitResult, Hull
@@ -46,6 +46,17 @@ class _State:
     dirs: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     disp: np.ndarray = field(default_factory=lambda: np.zeros((NJ, 3)))
     facing: float = 0.0  # decaying sum of front/back votes (positive: the lateral's sign is right)
+
+
+def _spread_labels(sub_labels: np.ndarray, keep: np.ndarray, m: int) -> np.ndarray:
+    """(m,) labels of all voxels from those of the kept ones (``keep`` sorted indices, ``sub_labels`` theirs).
+
+    Voxels are in grid order, so a skipped voxel takes the label of the kept one just before it (the first
+    kept one's before it): ``sub_labels[max(searchsorted(keep, i, 'right') - 1, 0)]``, as runs.
+    """
+    runs = np.diff(keep, append=m)
+    runs[0] += keep[0]
+    return np.repeat(sub_labels, runs)
 
 
 class Tracker:
@@ -116,11 +127,7 @@ class Tracker:
         self._stride = m / len(keep) if keep is not None else 1.0
         sub = pts[keep] if keep is not None else pts
         joints, conf, sub_labels, ok = self._fit(sub, t)
-        if keep is not None:
-            # voxels are in grid order, so a skipped voxel takes the label of the kept one just before it
-            labels = sub_labels[np.maximum(np.searchsorted(keep, np.arange(m), side="right") - 1, 0)]
-        else:
-            labels = sub_labels
+        labels = sub_labels if keep is None else _spread_labels(sub_labels, keep, m)
         if not ok:
             self._bad += 1
             if self._bad >= self.config.lost_after_frames:
@@ -210,27 +217,42 @@ class Tracker:
                                  mode=cfg.head_step_mode, iterations=cfg.head_iterations)
         prev_cs = st.cs
         head, relocated = ts.validate_head(head, prev[J_["head"]], cs, prev_cs, mode=cfg.head_relocate_mode)
+        # the head's column, its sphere and the neck's sphere are looked for among the voxels near the head
+        # (each query on all voxels instead when it reaches beyond them: the same voxels either way; the
+        # column's heights are mat-vec products, a row's the same among any ≥ 2 rows — a lone row would
+        # count fewer than the column's 5 voxels either way)
+        lim = cfg.head_top_anchor * md.head_r
+        near = Nearby(pts, head, lim + max(ts.head_top_reach(md.head_r), md.head_offset.value + md.head_r) + 0.01)
+
+        def local(centre: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+            return (near.pts, free[near.idx], near.idx) if near.holds(centre, radius) else (pts, free, None)
+
         if cfg.head_top_anchor > 0:
             up = unit(head - cs)
-            dz = ts.anchor_head_top(pts, free, head, up, md.head_r)
-            lim = cfg.head_top_anchor * md.head_r
+            p_, f_, _ = local(head, ts.head_top_reach(md.head_r))
+            dz = ts.anchor_head_top(p_, f_, head, up, md.head_r)
             head = head + up * float(np.clip(dz, -lim, lim))
-        hmask = in_sphere(pts, head, md.head_r)
-        nh = int(hmask.sum())
-        labels[hmask] = PART_INDEX["head"]
-        free &= ~hmask
+        p_, _, at = local(head, md.head_r)
+        hidx = np.flatnonzero(in_sphere(p_, head, md.head_r))
+        hidx = hidx if at is None else at[hidx]
+        nh = len(hidx)
+        labels[hidx] = PART_INDEX["head"]
+        free[hidx] = False
         # 5.3 neck and pelvis
         vs = unit(head - cs)
         neck_est = head - vs * md.head_offset.value
-        neck, nn = ts.refine_neck(pts, free, neck_est, md.head_r)
+        p_, f_, _ = local(neck_est, md.head_r)
+        neck, nn = ts.refine_neck(p_, f_, neck_est, md.head_r)
         if cfg.neck_refine == "across":
             neck = neck - float((neck - neck_est) @ vs) * vs
         axis0 = unit(prev[J_["pelvis"]] - prev[J_["neck"]]) if not st.fresh else -vs
+        from_neck = ts.neck_coords(pts, neck)  # the offsets for the torso axis, measurement and mask, the neck sphere
         axis_down, nt = ts.refine_torso_axis(pts, free, neck, axis0, md.torso_length.value, md.torso_r,
-                                             iterations=cfg.torso_iterations)
+                                             iterations=cfg.torso_iterations, coords=from_neck)
         pelvis = neck + axis_down * md.torso_length.value
+        nc = ts.neck_coords(pts, neck, axis_down, like=from_neck)
         shape = ts.measure_torso(pts, free, neck, axis_down, md.torso_length.value, gate_radius=0.3,
-                                 bin_m=self.grid.voxel_m, prev_lateral=st.lateral)
+                                 bin_m=self.grid.voxel_m, prev_lateral=st.lateral, coords=nc)
         lat = shape.lateral
         w = cfg.orientation_smoothing
         # a round cross-section says little about the left-right direction: trust the line fit
@@ -250,8 +272,8 @@ class Tracker:
         hw = (md.half_width.value if cfg.torso_elliptic else md.torso_r) * cfg.torso_label_width
         hd = md.half_depth.value if cfg.torso_elliptic else md.torso_r
         tmask = free & ts.torso_mask(pts, neck, axis_down, md.torso_length.value, lat, hw, hd,
-                                     bottom_margin=cfg.torso_bottom_margin * md.stature)
-        nmask = free & in_sphere(pts, neck, md.head_r)
+                                     bottom_margin=cfg.torso_bottom_margin * md.stature, coords=nc)
+        nmask = free & (nc.dd <= md.head_r * md.head_r)  # in_sphere(pts, neck, head_r)
         tmask |= nmask
         labels[tmask] = PART_INDEX["torso"]
         free &= ~tmask
@@ -267,12 +289,13 @@ class Tracker:
         self._place_roots(joints, lat, axis_down)
         sh_idx = [J_["left_shoulder"], J_["right_shoulder"]]
         rigid = joints[sh_idx].copy()
-        s_ax, r2 = axis_coords(pts, neck, axis_down)
-        r_out = hw + cfg.outer_cylinder_margin_m
-        outer = free & (s_ax >= 0) & (s_ax <= 0.6 * md.torso_length.value) & (r2 <= r_out * r_out)
-        km = lb.kmeans_roots(pts, outer, neck, axis_down, prev[sh_idx] if not st.fresh else rigid,
-                             distance=md.shoulder_lateral.value, drop=md.shoulder_drop.value,
-                             min_voxels=max(2, int(cfg.kmeans_min_voxels / self._stride)))
+        km = None
+        if cfg.shoulder_kmeans_weight > 0:  # at weight 0 the k-means estimate cannot move the shoulders
+            r_out = hw + cfg.outer_cylinder_margin_m
+            outer = free & (nc.s >= 0) & (nc.s <= 0.6 * md.torso_length.value) & (nc.r2 <= r_out * r_out)
+            km = lb.kmeans_roots(pts, outer, neck, axis_down, prev[sh_idx] if not st.fresh else rigid,
+                                 distance=md.shoulder_lateral.value, drop=md.shoulder_drop.value,
+                                 min_voxels=max(2, int(cfg.kmeans_min_voxels / self._stride)))
         sh = rigid if km is None else (1 - cfg.shoulder_kmeans_weight) * rigid + cfg.shoulder_kmeans_weight * km
         if not st.fresh:
             sh, _ = lb.validate_roots(sh, prev[sh_idx], neck - prev[J_["neck"]],
@@ -309,14 +332,18 @@ class Tracker:
             c = np.stack([joints[J[r]], prev[J[mname]] + shift, prev[J[e]] + shift])
             chains.append(c)
         idx_free = np.flatnonzero(free)
-        owner, d2 = lb.assign_to_limbs(pts[idx_free], chains)
+        free_pts = pts.take(idx_free, axis=0)
+        owner, _ = lb.assign_to_limbs(free_pts, chains)
         reach = {n: sum(md.limb(n)[:2]) + 0.15 for n in names}
+        from_neck = None  # offsets of the free voxels from the neck and along the spine, for the retries
         for k, name in enumerate(names):
             r, mname, e = LIMBS[name]
-            sel = idx_free[owner == k]
+            mine = np.flatnonzero(owner == k)
             root = joints[J[r]]
-            near = np.einsum("ij,ij->i", pts[sel] - root, pts[sel] - root) <= reach[name] ** 2
-            sel = sel[near]
+            dd = sq_dist(free_pts.take(mine, axis=0), root)
+            near = np.flatnonzero(dd <= reach[name] ** 2)
+            sel, dd = idx_free[mine[near]], dd[near]
+            limb_pts = free_pts.take(mine[near], axis=0)  # pts[sel]
             L1, L2, R1, R2 = md.limb(name)
             if name.endswith("arm"):
                 out_dir = root - joints[J["neck"]]
@@ -329,7 +356,7 @@ class Tracker:
                       mid_recentre=cfg.elbow_recentre if name.endswith("arm") else cfg.knee_recentre,
                       end_offset=(md.hand_length if name.endswith("arm") else md.ankle_height)
                       if cfg.end_from_extremity else None)
-            fit = lb.fit_limb(pts[sel], root, out_dir, prev_dirs=prev_dirs, mode=cfg.limb_mode, **kw)
+            fit = lb.fit_limb(limb_pts, root, out_dir, prev_dirs=prev_dirs, mode=cfg.limb_mode, **kw)
             expected = (np.pi * (R1 * R1 * L1 + R2 * R2 * L2)) / self.grid.voxel_m ** 3 / self._stride
             support = int(fit.upper_mask.sum() + fit.lower_mask.sum())
             limit = np.cos(np.radians(cfg.max_elbow_flexion_deg))
@@ -337,26 +364,30 @@ class Tracker:
             if prev_dirs is not None and (folded or support < cfg.limb_retry_support * expected):
                 # validation (beyond the paper): a limb that lost its voxels or folded past the joint limit
                 # is searched again the paper's way (any direction) among the free voxels on its side
-                d = pts[idx_free] - joints[J["neck"]]
+                if from_neck is None:
+                    d = offsets(free_pts, joints[J["neck"]])
+                    from_neck = d, d @ axis_down
+                d, s_ax = from_neck
                 side = lat if name.startswith("left") else -lat
-                s_ax = d @ axis_down
                 band = (s_ax < md.torso_length.value + 0.1) if name.endswith("arm") else (s_ax > md.torso_length.value - 0.1)
-                alt = idx_free[((d @ side) > 0) & band]
-                alt = alt[np.einsum("ij,ij->i", pts[alt] - root, pts[alt] - root) <= reach[name] ** 2]
-                fit2 = lb.fit_limb(pts[alt], root, out_dir, prev_dirs=None, mode="paper", **kw)
+                alt = np.flatnonzero(((d @ side) > 0) & band)
+                alt_pts = free_pts.take(alt, axis=0)
+                close = np.flatnonzero(sq_dist(alt_pts, root) <= reach[name] ** 2)
+                alt, alt_pts = idx_free[alt[close]], alt_pts.take(close, axis=0)
+                fit2 = lb.fit_limb(alt_pts, root, out_dir, prev_dirs=None, mode="paper", **kw)
                 folded2 = float(unit(fit2.mid - root) @ unit(fit2.end - fit2.mid)) < limit
                 support2 = int(fit2.upper_mask.sum() + fit2.lower_mask.sum())
                 if (folded and not folded2) or (folded == folded2 and support2 > support):
-                    fit, sel = fit2, alt
+                    fit, sel, limb_pts, dd = fit2, alt, alt_pts, None
             if prev_dirs is not None and cfg.limb_reach_retry > 0 and len(sel):
                 # beyond the paper: a limb whose voxels reach well beyond its fitted end (a fast swing the
                 # tracked spheres lagged behind, then held folded) is tried straightened towards its far voxels
-                d = pts[sel] - root
-                dd = np.einsum("ij,ij->i", d, d)
+                if dd is None:
+                    dd = sq_dist(limb_pts, root)
                 k = int(np.argmax(dd))
                 if np.sqrt(dd[k]) - float(np.linalg.norm(fit.end - root)) > cfg.limb_reach_retry * (L1 + L2):
-                    fdir = unit(d[k], fallback=out_dir)
-                    fit2 = lb.fit_limb(pts[sel], root, out_dir, prev_dirs=(fdir, fdir), mode="tracked", **kw)
+                    fdir = unit(limb_pts[k] - root, fallback=out_dir)
+                    fit2 = lb.fit_limb(limb_pts, root, out_dir, prev_dirs=(fdir, fdir), mode="tracked", **kw)
                     if int(fit2.upper_mask.sum() + fit2.lower_mask.sum()) > support:
                         fit = fit2
             joints[J[mname]] = fit.mid
@@ -383,7 +414,7 @@ class Tracker:
         (and its tracked directions) swap sides and the lateral turns round.
         """
         cfg = self.config
-        fwd = np.cross(lat, [0.0, 0.0, 1.0])
+        fwd = cross3(lat, [0.0, 0.0, 1.0])
         vote = 0.0
         spine = joints[J["neck"]] - joints[J["pelvis"]]
         if np.hypot(spine[0], spine[1]) > np.sin(np.radians(cfg.facing_tilt_deg)) * np.linalg.norm(spine):
