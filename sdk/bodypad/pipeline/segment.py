@@ -581,10 +581,11 @@ class Segmenter:
         if sh is None or v.background is None:
             return None
         x0, y0, x1, y1 = box
-        ys, xs = np.nonzero(sh & (mask == 0))
-        if len(ys) == 0:
+        pts = cv2.findNonZero(cv2.bitwise_and(sh.view(np.uint8), cv2.compare(mask, 0, cv2.CMP_EQ)))
+        if pts is None:
             return None
-        ys, xs = ys + y0, xs + x0
+        pts = pts.reshape(-1, 2)
+        xs, ys = pts[:, 0] + x0, pts[:, 1] + y0
         i = work[ys, xs].astype(np.float32)
         if self.config.gain_compensation:
             i /= v.gain

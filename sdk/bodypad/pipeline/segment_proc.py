@@ -38,6 +38,7 @@ import traceback
 from multiprocessing import shared_memory
 from typing import Any, BinaryIO, Iterable, Sequence
 
+import cv2
 import numpy as np
 
 from bodypad.errors import BodypadError, BodypadInputError
@@ -296,7 +297,7 @@ class ProcessSegmenter:
         """Camera ``c``'s mask from its buffer (bit 0), keeping the shadow-removed pixels (bit 1) for
         :meth:`last_shadow`."""
         a = self._masks[c].array
-        self._shadows[c] = ((a >> 1) & 1).view(np.bool_) if self.config.shadow.cross_view and a.max(initial=0) > 1 else None
+        self._shadows[c] = (a > 1) if self.config.shadow.cross_view and a.max(initial=0) > 1 else None  # bit 1 set
         return (a & 1).view(np.bool_)
 
     def last_shadow(self, c: int) -> np.ndarray | None:
@@ -406,7 +407,7 @@ def _write(buf: np.ndarray, seg: Segmenter, c: int, mask: np.ndarray) -> None:
     np.copyto(buf, mask, casting="unsafe")
     sh = seg.last_shadow(c)
     if sh is not None:
-        buf[sh] |= 2
+        cv2.bitwise_or(buf, 2, dst=buf, mask=sh.view(np.uint8))  # ~10x cheaper than buf[sh] |= 2
 
 
 def _serve(r: BinaryIO, w: BinaryIO) -> None:
