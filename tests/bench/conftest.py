@@ -15,6 +15,7 @@ class Sequence:
     results: list         # the plain sequential pipeline's FrameResults, one per set up to ``held``
     pipeline: object      # that pipeline, having processed the sets before ``held``
     held: int             # the sets from here on are left for timing the whole pipeline
+    segmented: list       # the segmenter's own masks per set (before the cross-view shadow check), up to ``held``
 
 
 @pytest.fixture(scope="session")
@@ -34,5 +35,9 @@ def moving_sequence():
     pipe = Pipeline(world.rig, cfg, reg, grid=VoxelGridSpec(lo=tuple(lo), hi=tuple(hi), voxel_m=0.02),
                     interpreter=make_interpreter(config=cfg, registry=reg), workers=1, processes=0)
     held = skip + (len(frames) - skip) // 2
-    results = [pipe.process(FrameSet(index=i, t=i / world.fps, images=tuple(f))) for i, f in enumerate(frames[:held])]
-    return Sequence(world, frames, skip, results, pipe, held)
+    results, segmented = [], []
+    for i, f in enumerate(frames[:held]):
+        seg = pipe.segment(FrameSet(index=i, t=i / world.fps, images=tuple(f)))
+        segmented.append([None if m is None else m.copy() for m in seg.masks])
+        results.append(pipe.finish(seg))
+    return Sequence(world, frames, skip, results, pipe, held, segmented)

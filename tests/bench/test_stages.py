@@ -60,8 +60,8 @@ def test_segment_4_views(benchmark, moving_sequence, workers, processes):
 
     benchmark.pedantic(one, **ROUNDS)
     pipe.close()
-    for i, masks in got.items():  # the same silhouettes as the plain pipeline, whatever the threading
-        assert all(np.array_equal(a, b) for a, b in zip(masks, seq.results[i].masks, strict=True))
+    for i, masks in got.items():  # the same silhouettes as the plain pipeline's segmenter, whatever the threading
+        assert all(np.array_equal(a, b) for a, b in zip(masks, seq.segmented[i], strict=True))
     assert any(m.any() for ms in got.values() for m in ms)
 
 
