@@ -44,10 +44,17 @@ def test_scripted_poses_iou_shadows_and_limbs(subject):
 
 
 def test_iou_recovers_after_the_lighting_step():
+    """Scored on the masks the pipeline carves: after the cross-view shadow check (a dimmed frame is a
+    'shadow' of its background until the gain catches up, and the check must not put that back)."""
+    from bodypad.camera import CameraGroup
+    from bodypad.models.config.carve import CarveConfig
+    from bodypad.pipeline.carve import Carver, default_grid
     from bodypad.synthetic import World
 
     world = World("man", motion="poses", seconds=8.0, scenario=("empty_start", "lighting_step:5"))
-    seg = Segmenter(world.rig, SegmentConfig())
+    cfg = SegmentConfig()
+    seg = Segmenter(world.rig, cfg)
+    carver = Carver(CameraGroup.from_rig(world.rig), default_grid(world.rig, CarveConfig()), CarveConfig())
     after = []
     step = None
     for i in range(world.n_frames):
@@ -55,6 +62,10 @@ def test_iou_recovers_after_the_lighting_step():
         masks = seg.apply(images)
         if truth is None:
             continue
+        sc = cfg.shadow
+        masks, _ = carver.rescue_shadows(masks, [seg.last_shadow(c) for c in range(len(masks))],
+                                         band_px=sc.cross_view_band_px, min_views=sc.cross_view_min_views,
+                                         min_height_m=sc.cross_view_min_height_m)
         if "lighting_step" in truth.events:
             step = i
         if step is not None and truth.player_present:
