@@ -50,9 +50,7 @@ for f in range(world.n_frames):
     masks = seg.apply(list(images))
     raw_masks = masks
     if carver is not None:
-        masks, n = carver.rescue_shadows(masks, [seg.last_shadow(c) for c in range(len(masks))],
-                                         band_px=sc.cross_view_band_px, min_views=sc.cross_view_min_views,
-                                         min_height_m=sc.cross_view_min_height_m)
+        masks, n = carver.rescue_shadows(masks, [seg.last_shadow(c) for c in range(len(masks))], sc)
         given += n
     if truth.player_present:
         s = sm.frame_scores(masks, truth)

@@ -9,6 +9,7 @@ import pytest
 
 from bodypad.errors import BodypadInputError
 from bodypad.models.config.carve import CarveConfig
+from bodypad.models.config.segment import ShadowConfig
 from bodypad.models.grid import VoxelGridSpec
 from bodypad.pipeline.carve import Carver
 from carve_scene import player_capsules, player_masks, ring_rig
@@ -51,7 +52,7 @@ def test_a_body_patch_taken_for_shadow_comes_back(scene):
     hole = _disc(cams[0], (0.5, 0.0, 1.2), 3) & masks[0]  # on the torso, well above the floor
     assert hole.sum() > 20
     cut, shadows = _cut(masks, 0, hole)
-    out, given = carver.rescue_shadows(cut, shadows, band_px=8.0)  # 4 px at 320 px width
+    out, given = carver.rescue_shadows(cut, shadows, ShadowConfig(cross_view_band_px=8.0))  # 4 px at 320 px width
     back = out[0] & hole
     assert given == int(back.sum()) and np.array_equal(out[0] & ~hole, cut[0])  # only the removed patch
     # nearly all of it: a pixel comes back only through a voxel centre that projects onto it (3 cm voxels,
@@ -66,9 +67,9 @@ def test_low_support_is_not_enough_a_floor_shadow_stays_out(scene):
     shin = _disc(cams[0], _shin_point(0.22), 2) & masks[0]
     assert shin.sum() > 5
     cut, shadows = _cut(masks, 0, shin)
-    out, given = carver.rescue_shadows(cut, shadows, min_height_m=0.4)
+    out, given = carver.rescue_shadows(cut, shadows, ShadowConfig(cross_view_min_height_m=0.4))
     assert given == 0 and out[0] is cut[0]
-    out, given = carver.rescue_shadows(cut, shadows, min_height_m=0.0)  # the height rule is what kept it out
+    out, given = carver.rescue_shadows(cut, shadows, ShadowConfig(cross_view_min_height_m=0.0))  # the height rule is what kept it out
     assert given > 0 and out[0][shin].mean() > 0.5
 
     foot = player_capsules(0.0)[3][1]
@@ -78,7 +79,7 @@ def test_low_support_is_not_enough_a_floor_shadow_stays_out(scene):
     floor &= ~masks[0]
     assert floor.sum() > 30
     shadows = [floor, None, None, None]
-    out, given = carver.rescue_shadows(masks, shadows, band_px=8.0)
+    out, given = carver.rescue_shadows(masks, shadows, ShadowConfig(cross_view_band_px=8.0))
     assert given == 0
 
 
@@ -86,7 +87,7 @@ def test_only_pixels_near_the_mask_are_checked(scene):
     cams, carver, masks = scene
     hole = _disc(cams[0], (0.5, 0.0, 1.15), 8) & masks[0]
     cut, shadows = _cut(masks, 0, hole)
-    out, given = carver.rescue_shadows(cut, shadows, band_px=4.0)  # 2 px at 320 px width
+    out, given = carver.rescue_shadows(cut, shadows, ShadowConfig(cross_view_band_px=4.0))  # 2 px at 320 px width
     dist = cv2.distanceTransform((~cut[0]).astype(np.uint8), cv2.DIST_L2, 5)
     back = out[0] & hole
     assert 0 < given == int(back.sum()) < int(hole.sum())
@@ -98,9 +99,9 @@ def test_two_views_cannot_confirm_each_other_with_min_views_2(scene):
     hole = _disc(cams[0], (0.5, 0.0, 1.2), 3) & masks[0]
     cut, shadows = _cut(masks, 0, hole)
     two = [cut[0], cut[1], None, None]
-    out, given = carver.rescue_shadows(two, shadows, min_views=2)
+    out, given = carver.rescue_shadows(two, shadows, ShadowConfig(cross_view_min_views=2))
     assert given == 0
-    out, given = carver.rescue_shadows(two, shadows, min_views=1)
+    out, given = carver.rescue_shadows(two, shadows, ShadowConfig(cross_view_min_views=1))
     assert given > 0
     carver.carve(masks)  # the camera set changes back: the carver is still consistent
     assert len(carver.carve(masks)) == len(Carver(cams, GRID, CarveConfig(), lut=carver.lut).carve(masks))
@@ -134,7 +135,6 @@ def test_the_pipeline_checks_before_carving_and_reports_the_checked_masks(scene,
 
 
 def test_recordings_get_the_check_too(scene):
-    from bodypad.models.config.segment import ShadowConfig
     from bodypad.pipeline.recording import RecordingStages
 
     cams, carver, masks = scene

@@ -62,10 +62,7 @@ def test_iou_recovers_after_the_lighting_step():
         masks = seg.apply(images)
         if truth is None:
             continue
-        sc = cfg.shadow
-        masks, _ = carver.rescue_shadows(masks, [seg.last_shadow(c) for c in range(len(masks))],
-                                         band_px=sc.cross_view_band_px, min_views=sc.cross_view_min_views,
-                                         min_height_m=sc.cross_view_min_height_m)
+        masks, _ = carver.rescue_shadows(masks, [seg.last_shadow(c) for c in range(len(masks))], cfg.shadow)
         if "lighting_step" in truth.events:
             step = i
         if step is not None and truth.player_present:

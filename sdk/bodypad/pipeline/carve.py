@@ -43,6 +43,7 @@ from bodypad.camera import CameraGroup
 from bodypad.errors import BodypadInputError
 from bodypad.models.camera import Rig
 from bodypad.models.config.carve import CarveConfig
+from bodypad.models.config.segment import ShadowConfig
 from bodypad.models.grid import VoxelGridSpec
 from bodypad.pipeline.carve_choice import PathChooser
 from bodypad.pipeline.carve_lut import LEVELS, CarveLUT, build_lut, project_pixels
@@ -112,7 +113,6 @@ class Carver:
         self._xor = [np.zeros((t.height, t.width), np.uint8) for t in self.lut.tables]
         self._chooser = PathChooser()
         self._last_voted = 0
-        self._rescue_stack: np.ndarray | None = None  # masks for rescue_shadows, allocated on first use
         self._mean_list = sum(len(t.voxels) for t in self.lut.tables) / max(1, self.lut.sentinel)
         self.stats = CarveStats(lut_build_s=self.lut.build_s, lut_mb=self.lut.mb)
         self.stats.state_mb = (self._count.nbytes + self._thr.nbytes + sum(s.nbytes for s in self._sync)
@@ -162,18 +162,20 @@ class Carver:
         self._record(choice, dt, work)
         return self._hull(ids, views, sum(active))
 
-    def rescue_shadows(self, masks: list[np.ndarray | None], shadows: list[np.ndarray | None], *,
-                       band_px: float = 4.0, min_views: int = 2,
-                       min_height_m: float = 0.4) -> tuple[list[np.ndarray | None], int]:
+    def rescue_shadows(self, masks: list[np.ndarray | None], shadows: list[np.ndarray | None],
+                       config: ShadowConfig | None = None) -> tuple[list[np.ndarray | None], int]:
         """Cross-view check of the shadow test: give back shadow-removed pixels the other views see body behind.
 
-        A pixel of camera ``v`` that the shadow test removed (``shadows[v]``,
-        (H, W) bool, or None) and that lies within ``band_px`` (at 640 px width,
-        scaled; a disc) of ``v``'s mask is put back into the mask when some voxel on its
-        ray (one whose centre projects onto it) would be in the hull with
-        ``v``'s vote — with tolerance 0: every *other* camera that sees it
-        calls it foreground —, at least ``min_views`` other cameras vote for it, and its centre is at least ``min_height_m``
-        above the floor (world z). A dark limb over a bright floor has a
+        With ``config`` (the segmenter's :class:`ShadowConfig`, default its
+        defaults; nothing is done when its ``cross_view`` is off): a pixel of
+        camera ``v`` that the shadow test removed (``shadows[v]``, (H, W) bool,
+        or None) and that lies within ``cross_view_band_px`` (at 640 px width,
+        scaled; a disc) of ``v``'s mask is put back into the mask when some
+        voxel on its ray (one whose centre projects onto it) would be in the
+        hull with ``v``'s vote — with tolerance 0: every *other* camera that
+        sees it calls it foreground —, at least ``cross_view_min_views`` other
+        cameras vote for it, and its centre is at least
+        ``cross_view_min_height_m`` above the floor (world z). A dark limb over a bright floor has a
         shadow's colour (the broad man's occluded knee, docs/segmentation.md);
         a shadow lies on the floor, and what the other views support along its
         ray is the fat three-view hull round the feet, low down (on the broad
@@ -188,10 +190,12 @@ class Carver:
         if len(shadows) != len(ms):
             raise BodypadInputError("wrong number of shadow masks", field="shadows",
                                     expected=f"{len(ms)} (one per camera, None = none)", got=str(len(shadows)))
+        cfg = config if config is not None else ShadowConfig()
         todo = [c for c, (m, sh) in enumerate(zip(ms, shadows)) if m is not None and sh is not None]
         out: list[np.ndarray | None] = list(masks)
-        if not todo:
+        if not todo or not cfg.cross_view:
             return out, 0
+        min_views, min_height_m = cfg.cross_view_min_views, cfg.cross_view_min_height_m
         active = tuple(m is not None for m in ms)
         if active != self._active:
             self._set_active(active)
@@ -204,20 +208,17 @@ class Carver:
             if sh.shape != m.shape:  # type: ignore[union-attr]
                 raise BodypadInputError(f"shadow mask of camera {self.cameras[v].name!r} has the wrong size",
                                         field=f"shadows[{v}]", expected=f"shape {m.shape}", got=f"shape {sh.shape}")  # type: ignore[union-attr]
-            p = _near_mask(m, sh, band_px * lut.tables[v].width / 640.0)  # type: ignore[arg-type]
+            p = _near_mask(m, sh, cfg.cross_view_band_px * lut.tables[v].width / 640.0)  # type: ignore[arg-type]
             if len(p):
                 near[v] = p
         if not near:
             return out, 0
-        stack = self._rescue_stack
-        if stack is None:
-            stack = self._rescue_stack = np.zeros(lut.sentinel + 1, np.uint8)
+        # the other views' votes from the full path's flat copy of all masks (absent cameras' parts stay
+        # empty, see _set_active); the carve that follows rewrites it from its own masks before reading it
+        stack = self._stack
         for m, t in zip(ms, lut.tables):
-            part = stack[t.offset:t.offset + t.width * t.height]
-            if m is None:
-                part[:] = 0
-            else:
-                np.copyto(part, m.reshape(-1))
+            if m is not None:
+                np.copyto(stack[t.offset:t.offset + t.width * t.height], m.reshape(-1))
         given = 0
         for v, p in near.items():
             t = lut.tables[v]

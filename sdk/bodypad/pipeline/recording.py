@@ -110,21 +110,16 @@ class RecordingStages:
 
     def __init__(self, carver: Any, cameras: Any, *, consistent: bool = True, attach_m: float = 0.15,
                  max_jump_m: float = 0.5, shadow: Any = None) -> None:
-        from bodypad.models.config.segment import ShadowConfig
-
         self.carver = carver
         self.cameras = cameras
         self.consistent = consistent
-        self.shadow = shadow if shadow is not None else ShadowConfig()
+        self.shadow = shadow
         self.select = BodySelector(carver.grid.shape, attach_m=attach_m, max_jump_m=max_jump_m)
 
     def __call__(self, masks: list[np.ndarray | None],
                  shadows: list[np.ndarray | None] | None = None) -> tuple[list[np.ndarray | None], Hull]:
-        sc = self.shadow
-        if shadows is not None and sc.cross_view:
-            masks, _ = self.carver.rescue_shadows(masks, shadows, band_px=sc.cross_view_band_px,
-                                                  min_views=sc.cross_view_min_views,
-                                                  min_height_m=sc.cross_view_min_height_m)
+        if shadows is not None:
+            masks, _ = self.carver.rescue_shadows(masks, shadows, self.shadow)
         hull = self.carver.carve(masks)
         body = self.select(hull)
         if not self.consistent:

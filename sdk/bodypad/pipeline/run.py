@@ -195,11 +195,8 @@ class Pipeline:
         the cross-view check (``Carver.rescue_shadows``, ``segment.shadow.cross_view*``) gives back those
         the other views see body behind, before carving, and the result's masks are the checked ones."""
         t1 = time.perf_counter()
-        sc = self.config.segment.shadow
-        if shadows is not None and sc.cross_view:
-            masks, _ = self.carver.rescue_shadows(masks, shadows, band_px=sc.cross_view_band_px,
-                                                  min_views=sc.cross_view_min_views,
-                                                  min_height_m=sc.cross_view_min_height_m)
+        if shadows is not None:
+            masks, _ = self.carver.rescue_shadows(masks, shadows, self.config.segment.shadow)
         hull = self.carver.carve(masks)
         t2 = time.perf_counter()
         note = getattr(self.interpreter, "note_views", None)  # commands held while a camera is away

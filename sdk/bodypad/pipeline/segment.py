@@ -297,7 +297,7 @@ class Segmenter:
     def last_shadow(self, c: int) -> np.ndarray | None:
         """Camera ``c``'s last frame: the foreground candidates the shadow test removed, (H, W) bool at the
         image's size, or None (none, or ``shadow.cross_view`` off). The pipeline's cross-view check
-        (:func:`bodypad.pipeline.carve.shadow_rescue`) gives back those the other views see body behind."""
+        (:meth:`bodypad.pipeline.carve.Carver.rescue_shadows`) gives back those the other views see body behind."""
         return self._views[c].shadow
 
     def path_counts(self, c: int) -> dict[str, int]:
@@ -564,12 +564,13 @@ class Segmenter:
         v.last = full
         v.box = bounding_box(mask, (x0, y0))
         v.shadow = self._shadow_full(v, sh, mask, box, work) if cfg.shadow.cross_view else None
-        if v.work != v.size:
-            full = cv2.resize(full, v.size, interpolation=cv2.INTER_LINEAR)  # type: ignore[arg-type]
-            if v.shadow is not None:
-                v.shadow = cv2.resize(v.shadow.view(np.uint8), v.size, interpolation=cv2.INTER_NEAREST).view(np.bool_)  # type: ignore[arg-type]
-                v.shadow &= ~(full > 127)
-        return full > 127
+        if v.work == v.size:
+            return full > 127
+        out = cv2.resize(full, v.size, interpolation=cv2.INTER_LINEAR) > 127  # type: ignore[arg-type]
+        if v.shadow is not None:
+            v.shadow = cv2.resize(v.shadow.view(np.uint8), v.size, interpolation=cv2.INTER_NEAREST).view(np.bool_)  # type: ignore[arg-type]
+            v.shadow &= ~out
+        return out
 
     def _shadow_full(self, v: _View, sh: np.ndarray | None, mask: np.ndarray, box: Box,
                      work: np.ndarray) -> np.ndarray | None:
