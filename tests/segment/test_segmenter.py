@@ -56,10 +56,16 @@ def test_player_found_shadow_and_distractor_dropped(registry):
     assert not (mask & distractor).any()
     removed = seg.last_shadow(0)  # what the shadow test took out, for the pipeline's cross-view check
     assert removed is not None and removed.shape == body.shape and removed.dtype == bool
-    assert not (removed & mask).any() and (removed & shadow).sum() > 0.8 * (shadow & ~body).sum()
-    # the shadow and the blurred rim round the body and the shadow (the pre-blur mixes edge colours), nothing else
+    # the shadow pixels the cross-view check may give back (within its 4-px band of the mask) are all there...
+    band = cv2.dilate(mask.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (9, 9))) > 0
+    reach = shadow & band & ~mask
+    assert not (removed & mask).any() and reach.sum() > 50 and (removed & reach).sum() > 0.8 * reach.sum()
+    # ...and nothing farther from the mask than the band and a small margin, nor anything but shadow and the
+    # blurred rim round the body (the pre-blur mixes edge colours): the far end of the shadow is not sent
+    margin = cv2.dilate(mask.astype(np.uint8), np.ones((15, 15), np.uint8)) > 0
     near = cv2.dilate((shadow | body).astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
-    assert not (removed & ~near).any()
+    assert not (removed & ~(margin & near)).any() and not (removed & shadow & ~margin).any()
+    assert (shadow & ~margin).sum() > 100  # the test means something: part of the shadow is out of reach
     off = Segmenter(one_camera_rig(), SegmentConfig.model_validate({"shadow": {"cross_view": False}}), registry)
     off.apply([bg])
     assert off.last_shadow(0) is None  # not kept when nothing will use it

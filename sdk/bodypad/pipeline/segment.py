@@ -295,8 +295,9 @@ class Segmenter:
         return n
 
     def last_shadow(self, c: int) -> np.ndarray | None:
-        """Camera ``c``'s last frame: the foreground candidates the shadow test removed, (H, W) bool at the
-        image's size, or None (none, or ``shadow.cross_view`` off). The pipeline's cross-view check
+        """Camera ``c``'s last frame: the foreground candidates the shadow test removed near the mask (within
+        a little more than ``shadow.cross_view_band_px``: the only ones the check may give back), (H, W) bool
+        at the image's size, or None (none, or ``shadow.cross_view`` off). The pipeline's cross-view check
         (:meth:`bodypad.pipeline.carve.Carver.rescue_shadows`) gives back those the other views see body behind."""
         return self._views[c].shadow
 
@@ -575,14 +576,19 @@ class Segmenter:
     def _shadow_full(self, v: _View, sh: np.ndarray | None, mask: np.ndarray, box: Box,
                      work: np.ndarray) -> np.ndarray | None:
         """For the cross-view check: the shadow-removed candidates of ``box`` outside the player mask (cleanup
-        can close over some) whose own colour, before the pre-blur, is darker than the background by
+        can close over some) but within reach of the check's band round it, whose own colour, before the pre-blur, is darker than the background by
         ``shadow.cross_view_max_ratio`` — the pre-blur darkens the background next to a dark body, and the
         shadow test removes that rim, which is not body —, as a whole-frame bool mask at the working size;
         None if there are none."""
         if sh is None or v.background is None:
             return None
         x0, y0, x1, y1 = box
-        pts = cv2.findNonZero(cv2.bitwise_and(sh.view(np.uint8), cv2.compare(mask, 0, cv2.CMP_EQ)))
+        # Only the pixels the check can give back: those within its band of the mask (a square of a slightly
+        # larger reach, so a superset of the check's disc at the image's size; the check applies the exact band).
+        r = int(np.ceil(self.config.shadow.cross_view_band_px * v.work[0] / 640.0)) + 2  # type: ignore[index]
+        band = cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_RECT, (2 * r + 1, 2 * r + 1)))
+        pts = cv2.findNonZero(cv2.bitwise_and(cv2.bitwise_and(sh.view(np.uint8), band),
+                                              cv2.compare(mask, 0, cv2.CMP_EQ)))
         if pts is None:
             return None
         pts = pts.reshape(-1, 2)
