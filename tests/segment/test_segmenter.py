@@ -252,3 +252,38 @@ def test_hidden_pixels_are_taught_the_background_with_the_frames_flicker_and_noi
     d = taught[hidden].astype(np.float32) - bg[hidden].astype(np.float32) * 1.02
     assert np.all(np.abs(d.mean(axis=0)) < 0.5), d.mean(axis=0)
     assert np.all(np.abs(d.std(axis=0) - 3.0) < 0.6), d.std(axis=0)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 50, 51, 5497, 6348])
+def test_fast_medians_equal_numpy(n):
+    """The segmenter's medians (gain, hidden pixels' noise) are numpy's to the bit, odd and even lengths."""
+    from bodypad.pipeline.segment import median_columns, median_of
+
+    rng = np.random.default_rng(n)
+    x = (rng.integers(1, 256, (n, 3)) / rng.integers(12, 256, (n, 3))).astype(np.float32)
+    x[: n // 3, 1] = x[0, 1]  # ties
+    assert np.array_equal(median_columns(x), np.median(x, axis=0))
+    assert median_columns(x).dtype == np.float32
+    for j in range(3):
+        assert median_of(np.ascontiguousarray(x[:, j])) == np.median(x[:, j])
+
+
+def _plain_gain(img, bg, excl, step):
+    i = img[::step, ::step].reshape(-1, 3)
+    b = bg[::step, ::step].reshape(-1, 3)
+    ok = (b.min(axis=1) >= 12) & (i.max(axis=1) < 250) & ~excl[::step, ::step].reshape(-1)
+    return np.median(i[ok].astype(np.float32) / b[ok].astype(np.float32), axis=0)
+
+
+def test_gain_equals_the_plain_formula():
+    """estimate_gain (per-channel planes) gives what the plain (N, 3) formula gives, on strided inputs too."""
+    rng = np.random.default_rng(3)
+    bg = rng.integers(0, 256, (120, 160, 3), dtype=np.uint8)
+    img = np.clip(bg * np.array([0.8, 0.9, 1.1]) + rng.normal(0, 4, bg.shape), 0, 255).astype(np.uint8)
+    excl = np.zeros(bg.shape[:2], bool)
+    excl[30:90, 50:100] = True
+    for step in (1, 3, 7):
+        assert np.array_equal(estimate_gain(img, bg, excl, step=step), _plain_gain(img, bg, excl, step))
+        view = (img[::2, ::2], bg[::2, ::2], excl[::2, ::2])  # strided views, as the segmenter passes them
+        assert np.array_equal(estimate_gain(*view, step=step), _plain_gain(*view, step))
+    np.testing.assert_allclose(estimate_gain(img, bg, None), [0.8, 0.9, 1.1], atol=0.02)

@@ -145,16 +145,36 @@ def estimate_gain(image: np.ndarray, background: np.ndarray, exclude: np.ndarray
     :param step: sample every ``step``-th pixel in each direction (speed).
     :return: (3,) float32 median ratio image / background, or None when too few usable pixels.
     """
-    i = image[::step, ::step].reshape(-1, 3)
-    b = background[::step, ::step].reshape(-1, 3)
-    # uint8 channel-wise min / max (a reduction over the short axis is slow in numpy)
-    ok = (np.minimum(np.minimum(b[:, 0], b[:, 1]), b[:, 2]) >= min_level) & (
-        np.maximum(np.maximum(i[:, 0], i[:, 1]), i[:, 2]) < 250)
+    # One contiguous plane per channel (numpy copies a strided (h, w, 3) view an element at a time, a plane
+    # at once; the per-channel medians are those of the (N, 3) array's columns, ~3x cheaper in all).
+    i = [image[::step, ::step, c].ravel() for c in range(3)]
+    b = [background[::step, ::step, c].ravel() for c in range(3)]
+    ok = (np.minimum(np.minimum(b[0], b[1]), b[2]) >= min_level) & (np.maximum(np.maximum(i[0], i[1]), i[2]) < 250)
     if exclude is not None:
         ok &= ~exclude[::step, ::step].reshape(-1)
-    if np.count_nonzero(ok) < 50:
+    idx = np.flatnonzero(ok)
+    if len(idx) < 50:
         return None
-    return np.median(i[ok].astype(np.float32) / b[ok].astype(np.float32), axis=0).astype(np.float32)
+    return np.array([median_of(i[c].take(idx).astype(np.float32) / b[c].take(idx).astype(np.float32))
+                     for c in range(3)], np.float32)
+
+
+def median_of(x: np.ndarray) -> Any:
+    """``np.median(x)`` of a 1-D array with no NaN, the same value (the two middle elements' mean for an even
+    length, as numpy computes it), without ``np.median``'s overhead (~4x on a few thousand elements)."""
+    n = len(x)
+    if n == 0:
+        return np.median(x)
+    h = n // 2
+    if n % 2:
+        return np.partition(x, h)[h]
+    p = np.partition(x, (h - 1, h))
+    return np.mean(p[h - 1:h + 1])
+
+
+def median_columns(x: np.ndarray) -> np.ndarray:
+    """``np.median(x, axis=0)`` of an (N, k) array with no NaN (see :func:`median_of`), column by column."""
+    return np.array([median_of(np.ascontiguousarray(x[:, j])) for j in range(x.shape[1])], x.dtype)
 
 
 @dataclass
@@ -201,9 +221,9 @@ def _hide(image: np.ndarray, background: np.ndarray, hidden: np.ndarray, rng: np
         seen = seen[::max(1, len(seen) // sample)]   # gather only the sample, not every visible pixel
         i_s = image.reshape(-1, image.shape[-1])[seen].astype(np.float32)
         b_s = background.reshape(-1, background.shape[-1])[seen].astype(np.float32)
-        ratio = np.median(i_s / np.maximum(b_s, 1.0), axis=0)
+        ratio = median_columns(i_s / np.maximum(b_s, 1.0))
         d = i_s - b_s * ratio
-        sd = 1.4826 * np.median(np.abs(d - np.median(d, axis=0)), axis=0)
+        sd = 1.4826 * median_columns(np.abs(d - median_columns(d)))
         bg_hidden = bg_hidden * ratio + rng.standard_normal(bg_hidden.shape, dtype=np.float32) * sd.astype(np.float32)
     out[hidden] = np.clip(np.rint(bg_hidden), 0, 255).astype(np.uint8)
     return out
