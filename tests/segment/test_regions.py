@@ -141,3 +141,17 @@ def test_hole_filling_by_contours_equals_labelling_the_background():
             filled += int(np.count_nonzero(want != m))
             np.testing.assert_array_equal(fill_small_holes(m, area), want)
     assert filled > 0                                        # the random blobs did have small holes
+
+
+def test_regions_label_as_opencvs_default_algorithm():
+    """regions() uses Grana's algorithm for speed: labels and stats must be those of OpenCV's default."""
+    import cv2
+
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        m = (cv2.GaussianBlur(rng.random((240, 180)).astype(np.float32), (0, 0), 3) > 0.5).astype(np.uint8) * 255
+        n, want, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=8)
+        labels, found = regions(m)
+        assert np.array_equal(labels, want) and n > 5
+        assert sorted((r.label, r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0, r.area) for r in found) == [
+            (i, *map(int, s)) for i, s in enumerate(stats) if i > 0]
