@@ -144,3 +144,18 @@ def test_recordings_get_the_check_too(scene):
     off = RecordingStages(carver, cams, consistent=False, shadow=ShadowConfig(cross_view=False))
     assert on(cut, shadows)[0][0][hole].mean() >= 0.8
     assert off(cut, shadows)[0][0] is cut[0] and on(cut)[0][0] is cut[0]  # off, or no shadows given: as before
+
+
+def test_the_checks_height_table_is_the_centres_height(scene):
+    # the check's floor test reads a per-voxel table instead of computing the centres of its candidates
+    _, carver, _ = scene
+    lut = carver.lut
+    for h in (0.0, 0.4, 0.41, 1.0, 5.0):
+        tab = lut.z_at_least(h)
+        assert tab.shape == (lut.n_ids,)
+        ids = np.flatnonzero((lut.pix != lut.sentinel).any(axis=0))
+        _, cen = lut.ijk_and_centres(ids.astype(np.int64))
+        assert np.array_equal(tab[ids], cen[:, 2] >= h)
+        sx, sy, sz = GRID.shape  # padding voxels (outside the grid) are never high
+        zs = GRID.lo[2] + (np.arange(sz) + 0.5) * GRID.voxel_m
+        assert tab.sum() == sx * sy * int((zs >= h).sum())

@@ -32,6 +32,7 @@ Example
 
 from __future__ import annotations
 
+import functools
 import logging
 import time
 from dataclasses import dataclass, field
@@ -112,6 +113,9 @@ class Carver:
         self._integ = np.zeros(self.lut.integral_size, np.int32)  # all cameras' integral images, flat
         self._xor = [np.zeros((t.height, t.width), np.uint8) for t in self.lut.tables]
         self._chooser = PathChooser()
+        self._high: tuple[float, np.ndarray] | None = None  # (height, per-id bool: centre z >= height)
+        self._need: np.ndarray | None = None  # per id: votes the cross-view check needs (see _set_active)
+        self._need_views = -1
         self._last_voted = 0
         self._mean_list = sum(len(t.voxels) for t in self.lut.tables) / max(1, self.lut.sentinel)
         self.stats = CarveStats(lut_build_s=self.lut.build_s, lut_mb=self.lut.mb)
@@ -220,29 +224,44 @@ class Carver:
             if m is not None:
                 np.copyto(stack[t.offset:t.offset + t.width * t.height], m.reshape(-1))
         given = 0
+        need_all = self._need_table(min_views)
+        high = self._high_table(min_height_m) if min_height_m > self.grid.lo[2] else None
         for v, p in near.items():
             t = lut.tables[v]
-            ids = _expand(t.indptr, t.voxels, p)
+            ids, ends = _expand(t.indptr, t.voxels, p, ends=True)  # ends: the pixel each list entry is of
             if len(ids) == 0:
                 continue
             # votes of the other cameras, culled camera by camera (most of the rays' voxels are outside the
             # body in the first other view already): kept are the voxels only this view's vote is missing for
-            need = np.maximum(self._thr.take(ids) - 1, min_views).astype(np.int8)
+            need = need_all.take(ids)
             others = [c for c, mc in enumerate(ms) if mc is not None and c != v]
             ok, _ = _cull(others, need, None, lambda c, sel: stack.take(
                 lut.pix[c].take(ids if sel is None else ids.take(sel))).view(np.int8))
-            if len(ok) and min_height_m > self.grid.lo[2]:
-                _, cen = lut.ijk_and_centres(ids.take(ok).astype(np.int64))
-                ok = ok[cen[:, 2] >= min_height_m]
+            if len(ok) and high is not None:
+                ok = ok[high.take(ids.take(ok))]
             if len(ok) == 0:
                 continue
-            ends = np.cumsum(t.indptr.take(p + 1) - t.indptr.take(p))  # the pixel each voxel's list entry is of
             back = np.unique(p.take(np.searchsorted(ends, ok, side="right")))
             new = np.array(masks[v], dtype=bool, copy=True)
             new.reshape(-1)[back] = True
             out[v] = new
             given += len(back)
         return out, given
+
+    def _need_table(self, min_views: int) -> np.ndarray:
+        """Per voxel id (int8): the other cameras' votes the cross-view check needs, ``max(thr - 1, min_views)``
+        (the hull's threshold less the checked view's own vote); kept until the active cameras change."""
+        if self._need is None or self._need_views != min_views:
+            self._need = np.maximum(self._thr - 1, min_views).astype(np.int8)
+            self._need_views = min_views
+        return self._need
+
+    def _high_table(self, min_height_m: float) -> np.ndarray:
+        """Per voxel id (bool): its centre is at least ``min_height_m`` above the floor (world z) — the value
+        :meth:`CarveLUT.ijk_and_centres` gives, compared the same way; built once per height."""
+        if self._high is None or self._high[0] != min_height_m:
+            self._high = (min_height_m, self.lut.z_at_least(min_height_m))
+        return self._high[1]
 
     def reset(self) -> None:
         """Forget the incremental state (the next frame starts from empty masks)."""
@@ -294,6 +313,7 @@ class Carver:
         self._stack[:] = 0  # absent cameras keep empty images: no votes, no rectangle hits
         self._integ[:] = 0
         self._hull_ids = np.zeros(0, np.int64)
+        self._need = None
         self._active = active
         self.stats.resets += 1
         if sum(active) < mv:
@@ -430,7 +450,7 @@ def _near_mask(mask: np.ndarray, shadow: np.ndarray, band: float) -> np.ndarray:
     h, w = mask.shape
     r = max(1, int(round(band)))
     x0, y0, x1, y1 = max(0, x - r), max(0, y - r), min(w, x + bw + r), min(h, y + bh + r)
-    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    k = _disc(r)
     crop = mask[y0:y1, x0:x1]
     cand = cv2.bitwise_and(cv2.subtract(cv2.dilate(crop, k), crop), shadow[y0:y1, x0:x1].view(np.uint8))
     pts = cv2.findNonZero(cand)
@@ -440,18 +460,27 @@ def _near_mask(mask: np.ndarray, shadow: np.ndarray, band: float) -> np.ndarray:
     return (pts[:, 1].astype(np.int64) + y0) * w + (pts[:, 0] + x0)
 
 
-def _expand(indptr: np.ndarray, voxels: np.ndarray, p: np.ndarray) -> np.ndarray:
-    """Concatenated CSR lists of pixels ``p`` → (sum of lengths,) voxel ids (uint32)."""
+@functools.lru_cache(maxsize=8)
+def _disc(r: int) -> np.ndarray:
+    """OpenCV's elliptic structuring element of radius ``r`` (a disc), made once per radius (read-only)."""
+    k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
+    k.flags.writeable = False
+    return k
+
+
+def _expand(indptr: np.ndarray, voxels: np.ndarray, p: np.ndarray, *, ends: bool = False):
+    """Concatenated CSR lists of pixels ``p`` → (sum of lengths,) voxel ids (uint32); with ``ends``, also
+    the (len(p),) cumulative list lengths (entry ``e`` is of pixel ``p[searchsorted(ends, e, 'right')]``)."""
     if len(p) == 0:
-        return voxels[:0]
+        return (voxels[:0], np.zeros(0, np.int64)) if ends else voxels[:0]
     starts = indptr.take(p)
     lens = indptr.take(p + 1) - starts
-    ends = np.cumsum(lens)
-    tot = int(ends[-1])
+    cum = np.cumsum(lens)
+    tot = int(cum[-1])
     if tot == 0:
-        return voxels[:0]
-    offs = np.repeat(starts - (ends - lens), lens) + np.arange(tot, dtype=np.int32)
-    return voxels.take(offs)
+        return (voxels[:0], cum) if ends else voxels[:0]
+    offs = np.repeat(starts - (cum - lens), lens) + np.arange(tot, dtype=np.int32)
+    return (voxels.take(offs), cum) if ends else voxels.take(offs)
 
 
 def _rect_hits(integral: np.ndarray, corners: np.ndarray) -> np.ndarray:

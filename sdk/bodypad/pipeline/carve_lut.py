@@ -158,6 +158,19 @@ class CarveLUT:
     def mb(self) -> float:
         return self.nbytes / 1e6
 
+    def z_at_least(self, height_m: float) -> np.ndarray:
+        """(n_ids,) bool: the voxel's centre z (as :meth:`ijk_and_centres` gives it) is ``>= height_m``;
+        False for the padding voxels outside the grid."""
+        nb = int(np.prod(self.blocks))
+        org = np.unravel_index(np.arange(nb), self.blocks)
+        i, j, k = ((org[a].astype(np.int64) * BLOCK)[:, None] + _LOCAL[:, a] for a in range(3))
+        sx, sy, sz = self.grid.shape
+        zs = self.grid.lo[2] + (np.arange(sz) + 0.5) * self.grid.voxel_m  # the axis ijk_and_centres takes from
+        ok = (i < sx) & (j < sy) & (k < sz)
+        out = np.zeros(self.n_ids, bool)  # ids past the last block (whole coarsest cells) stay False
+        out[:k.size][ok.reshape(-1)] = zs.take(k[ok]) >= height_m
+        return out
+
     def ijk_and_centres(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(M,) internal ids → ((M, 3) int32 grid indices, (M, 3) float64 centres, metres, world).
 
