@@ -17,12 +17,17 @@ __all__ = ["segment_dist2", "assign_to_limbs", "init_shoulder", "kmeans_roots", 
            "LimbFit", "fit_limb", "two_bone", "extremity"]
 
 
-def segment_dist2(pts: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """(M,) squared distance of each point to the segment a→b (3,)."""
+def segment_dist2(pts: np.ndarray, a: np.ndarray, b: np.ndarray, *, from_a: list | None = None) -> np.ndarray:
+    """(M,) squared distance of each point to the segment a→b (3,).
+
+    ``from_a``: a list that gets the (M,) squared distances to ``a`` appended (``sq_dist(pts, a)``, bit for bit).
+    """
     ab = b - a
     l2 = float(ab @ ab)
     d = offsets(pts, a)
     out = sq_norms(d)
+    if from_a is not None:
+        from_a.append(out.copy())
     if l2 < 1e-12:
         return out
     s = d @ ab
@@ -38,15 +43,17 @@ def segment_dist2(pts: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-def assign_to_limbs(pts: np.ndarray, chains: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+def assign_to_limbs(pts: np.ndarray, chains: list[np.ndarray], *,
+                    root_d2: list | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Nearest limb of each point, by distance to each chain's two segments.
 
     ``chains``: list of (3, 3) arrays (root, middle, end). Returns (M,) int
-    index into ``chains`` and (M,) the squared distance to it.
+    index into ``chains`` and (M,) the squared distance to it. ``root_d2``: a list that gets, per chain, the
+    (M,) squared distances to its root appended (``sq_dist(pts, root)``, bit for bit, computed on the way).
     """
     d = np.empty((len(chains), len(pts)))
     for k, c in enumerate(chains):
-        np.minimum(segment_dist2(pts, c[0], c[1]), segment_dist2(pts, c[1], c[2]), out=d[k])
+        np.minimum(segment_dist2(pts, c[0], c[1], from_a=root_d2), segment_dist2(pts, c[1], c[2]), out=d[k])
     if len(chains) == 0 or np.isnan(d).any():
         idx = np.argmin(d, axis=0)
         return idx, d[idx, np.arange(len(pts))]

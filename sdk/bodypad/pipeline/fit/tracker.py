@@ -19,7 +19,7 @@ from bodypad.models.grid import VoxelGridSpec
 from bodypad.models.skeleton import JOINT_NAMES
 from bodypad.pipeline.fit import limbs as lb
 from bodypad.pipeline.fit import torso as ts
-from bodypad.pipeline.fit.geometry import Nearby, cross3, in_sphere, offsets, sq_dist, unit
+from bodypad.pipeline.fit.geometry import Nearby, cross3, in_sphere, offsets, unit
 from bodypad.pipeline.fit.init import facing_from_feet, initial_guess
 from bodypad.pipeline.fit.model import LIMBS, PART_INDEX, BodyModel, J
 from bodypad.pipeline.types import FitResult, Hull
@@ -333,18 +333,20 @@ class Tracker:
             chains.append(c)
         idx_free = np.flatnonzero(free)
         free_pts = pts.take(idx_free, axis=0)
-        owner, _ = lb.assign_to_limbs(free_pts, chains)
-        reach = {n: sum(md.limb(n)[:2]) + 0.15 for n in names}
+        root_d2: list[np.ndarray] = []  # per limb, the free voxels' squared distances to its root
+        owner, _ = lb.assign_to_limbs(free_pts, chains, root_d2=root_d2)
+        limit = np.cos(np.radians(cfg.max_elbow_flexion_deg))
         from_neck = None  # offsets of the free voxels from the neck and along the spine, for the retries
         for k, name in enumerate(names):
             r, mname, e = LIMBS[name]
             mine = np.flatnonzero(owner == k)
             root = joints[J[r]]
-            dd = sq_dist(free_pts.take(mine, axis=0), root)
-            near = np.flatnonzero(dd <= reach[name] ** 2)
+            L1, L2, R1, R2 = md.limb(name)
+            reach = L1 + L2 + 0.15
+            dd = root_d2[k].take(mine)  # sq_dist(free_pts[mine], root)
+            near = np.flatnonzero(dd <= reach ** 2)
             sel, dd = idx_free[mine[near]], dd[near]
             limb_pts = free_pts.take(mine[near], axis=0)  # pts[sel]
-            L1, L2, R1, R2 = md.limb(name)
             if name.endswith("arm"):
                 out_dir = root - joints[J["neck"]]
                 offset = md.torso_r - R1
@@ -359,8 +361,9 @@ class Tracker:
             fit = lb.fit_limb(limb_pts, root, out_dir, prev_dirs=prev_dirs, mode=cfg.limb_mode, **kw)
             expected = (np.pi * (R1 * R1 * L1 + R2 * R2 * L2)) / self.grid.voxel_m ** 3 / self._stride
             support = int(fit.upper_mask.sum() + fit.lower_mask.sum())
-            limit = np.cos(np.radians(cfg.max_elbow_flexion_deg))
-            folded = float(unit(fit.mid - root) @ unit(fit.end - fit.mid)) < limit
+            first = fit
+            dirs = (unit(fit.mid - root), unit(fit.end - fit.mid))
+            folded = float(dirs[0] @ dirs[1]) < limit
             if prev_dirs is not None and (folded or support < cfg.limb_retry_support * expected):
                 # validation (beyond the paper): a limb that lost its voxels or folded past the joint limit
                 # is searched again the paper's way (any direction) among the free voxels on its side
@@ -371,19 +374,17 @@ class Tracker:
                 side = lat if name.startswith("left") else -lat
                 band = (s_ax < md.torso_length.value + 0.1) if name.endswith("arm") else (s_ax > md.torso_length.value - 0.1)
                 alt = np.flatnonzero(((d @ side) > 0) & band)
-                alt_pts = free_pts.take(alt, axis=0)
-                close = np.flatnonzero(sq_dist(alt_pts, root) <= reach[name] ** 2)
-                alt, alt_pts = idx_free[alt[close]], alt_pts.take(close, axis=0)
+                alt_d2 = root_d2[k].take(alt)  # sq_dist(free_pts[alt], root)
+                close = np.flatnonzero(alt_d2 <= reach ** 2)
+                alt, alt_pts, alt_d2 = idx_free[alt[close]], free_pts.take(alt[close], axis=0), alt_d2.take(close)
                 fit2 = lb.fit_limb(alt_pts, root, out_dir, prev_dirs=None, mode="paper", **kw)
                 folded2 = float(unit(fit2.mid - root) @ unit(fit2.end - fit2.mid)) < limit
                 support2 = int(fit2.upper_mask.sum() + fit2.lower_mask.sum())
                 if (folded and not folded2) or (folded == folded2 and support2 > support):
-                    fit, sel, limb_pts, dd = fit2, alt, alt_pts, None
+                    fit, sel, limb_pts, dd = fit2, alt, alt_pts, alt_d2
             if prev_dirs is not None and cfg.limb_reach_retry > 0 and len(sel):
                 # beyond the paper: a limb whose voxels reach well beyond its fitted end (a fast swing the
                 # tracked spheres lagged behind, then held folded) is tried straightened towards its far voxels
-                if dd is None:
-                    dd = sq_dist(limb_pts, root)
                 k = int(np.argmax(dd))
                 if np.sqrt(dd[k]) - float(np.linalg.norm(fit.end - root)) > cfg.limb_reach_retry * (L1 + L2):
                     fdir = unit(limb_pts[k] - root, fallback=out_dir)
@@ -400,7 +401,7 @@ class Tracker:
                           PART_INDEX[f"{name.split('_')[0]}_lower_{name.split('_')[1]}"])
             labels[sel[fit.upper_mask]] = up_i
             labels[sel[fit.lower_mask]] = lo_i
-            st.dirs[name] = (unit(fit.mid - root), unit(fit.end - fit.mid))
+            st.dirs[name] = dirs if fit is first else (unit(fit.mid - root), unit(fit.end - fit.mid))
 
     def _facing_vote(self, joints: np.ndarray, lat: np.ndarray, st: _State) -> bool:
         """Beyond the paper: tell front from back over time; True when the body was turned round.
