@@ -385,9 +385,9 @@ class Tracker:
             if prev_dirs is not None and cfg.limb_reach_retry > 0 and len(sel):
                 # beyond the paper: a limb whose voxels reach well beyond its fitted end (a fast swing the
                 # tracked spheres lagged behind, then held folded) is tried straightened towards its far voxels
-                k = int(np.argmax(dd))
-                if np.sqrt(dd[k]) - float(np.linalg.norm(fit.end - root)) > cfg.limb_reach_retry * (L1 + L2):
-                    fdir = unit(limb_pts[k] - root, fallback=out_dir)
+                far = int(np.argmax(dd))  # not k: that is the limb's index in this loop
+                if np.sqrt(dd[far]) - float(np.linalg.norm(fit.end - root)) > cfg.limb_reach_retry * (L1 + L2):
+                    fdir = unit(limb_pts[far] - root, fallback=out_dir)
                     fit2 = lb.fit_limb(limb_pts, root, out_dir, prev_dirs=(fdir, fdir), mode="tracked", **kw)
                     if int(fit2.upper_mask.sum() + fit2.lower_mask.sum()) > support:
                         fit = fit2
