@@ -596,10 +596,10 @@ class Segmenter:
     def _shadow_full(self, v: _View, sh: np.ndarray | None, mask: np.ndarray, box: Box,
                      work: np.ndarray) -> np.ndarray | None:
         """For the cross-view check: the shadow-removed candidates of ``box`` outside the player mask (cleanup
-        can close over some) but within reach of the check's band round it, whose own colour, before the pre-blur, is darker than the background by
-        ``shadow.cross_view_max_ratio`` — the pre-blur darkens the background next to a dark body, and the
-        shadow test removes that rim, which is not body —, as a whole-frame bool mask at the working size;
-        None if there are none."""
+        can close over some) but within reach of the check's band round it, whose own colour, before the
+        pre-blur, is darker than the background by ``shadow.cross_view_max_ratio`` — the pre-blur darkens
+        the background next to a dark body, and the shadow test removes that rim, which is not body —, as a
+        whole-frame bool mask at the working size; None if there are none."""
         if sh is None or v.background is None:
             return None
         x0, y0, x1, y1 = box
