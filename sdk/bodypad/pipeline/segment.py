@@ -146,7 +146,7 @@ def estimate_gain(image: np.ndarray, background: np.ndarray, exclude: np.ndarray
     :return: (3,) float32 median ratio image / background, or None when too few usable pixels.
     """
     # One contiguous plane per channel (numpy copies a strided (h, w, 3) view an element at a time, a plane
-    # at once; the per-channel medians are those of the (N, 3) array's columns, ~3x cheaper in all).
+    # at once); the per-channel medians are those of the (N, 3) array's columns. 490 -> 120 us a frame.
     i = [image[::step, ::step, c].ravel() for c in range(3)]
     b = [background[::step, ::step, c].ravel() for c in range(3)]
     ok = (np.minimum(np.minimum(b[0], b[1]), b[2]) >= min_level) & (np.maximum(np.maximum(i[0], i[1]), i[2]) < 250)

@@ -417,8 +417,9 @@ def _serve(r: BinaryIO, w: BinaryIO) -> None:
         config = SegmentConfig.model_validate_json(config_json)
         if config.threads == 0:
             # The workers are the stage's parallelism (one per core): OpenCV's own pool in each of them
-            # would put 2 x cores threads on the cores, and its idle threads spin (sched_yield) — measured
-            # 47 ms of worker CPU a frame set instead of 28 (docs/performance.md).
+            # would put 2 x cores threads on the cores, and its idle threads spin (sched_yield): in one
+            # process the same segmentation costs 44 ms of CPU a set with 2 OpenCV threads, 28 with one
+            # (docs/performance.md, *Segmentation's CPU*).
             cv2.setNumThreads(1)
         seg = Segmenter(Rig.model_validate_json(rig_json), config)
     except BaseException as exc:  # noqa: BLE001 - reported to the parent
