@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_cylinder, in_sphere, kmeans2, line_fit_2d,
                                             in_cube, median, offsets, row_sum, sq_dist, sq_norms, take_rows, unit,
@@ -139,6 +140,28 @@ def test_root_validation_rejects_jumps_and_pushes_roots_apart() -> None:
                             np.zeros(3), max_jump=0.08, min_separation=0.2)
     assert abs(np.linalg.norm(out[0] - out[1]) - 0.2) < 1e-9
 
+
+
+def test_clamped_root_catches_up_with_a_body_that_turned() -> None:
+    """'hold' keeps a root that jumped at its old place moved with the neck, frame after frame, however far the
+    new estimate is (the rigid shoulders of a turned torso never came back: arms_bend, 21 cm off); 'clamp'
+    moves it at most max_jump a frame towards the new estimate, so it arrives."""
+    prev = np.array([[0.2, 0, 1.4], [-0.2, 0, 1.4]])
+    turned = np.array([[0.0, 0.2, 1.4], [0.0, -0.2, 1.4]])  # the torso turned 90 degrees
+    held, clamped = prev.copy(), prev.copy()
+    for _ in range(10):
+        held, over = validate_roots(turned, held, np.zeros(3), max_jump=0.08, min_separation=0.2)
+        clamped, _ = validate_roots(turned, clamped, np.zeros(3), max_jump=0.08, min_separation=0.2, mode="clamp")
+    assert over.all() and np.allclose(held, prev)
+    assert np.allclose(clamped, turned)
+    # one step: from the neck-moved old place, max_jump along the way to the new one
+    out, over = validate_roots(turned, prev, np.array([0.01, 0, 0]), max_jump=0.08, min_separation=0.2, mode="clamp")
+    start = prev + [0.01, 0, 0]
+    assert over.all()
+    assert np.allclose(np.linalg.norm(out - start, axis=1), 0.08)
+    assert np.allclose(np.cross(out - start, turned - start), 0.0)
+    with pytest.raises(ValueError, match="mode"):
+        validate_roots(turned, prev, np.zeros(3), max_jump=0.08, min_separation=0.2, mode="drop")
 
 def test_best_limb_mode_unfolds_a_forearm_that_was_tracked_folded() -> None:
     """A straight arm whose last-frame forearm direction points back at the shoulder (a fold)."""

@@ -105,17 +105,28 @@ def kmeans_roots(pts: np.ndarray, arm_voxels: np.ndarray, neck: np.ndarray, axis
 
 
 def validate_roots(new: np.ndarray, prev: np.ndarray, neck_disp: np.ndarray, *, max_jump: float,
-                   min_separation: float) -> tuple[np.ndarray, np.ndarray]:
+                   min_separation: float, mode: str = "hold") -> tuple[np.ndarray, np.ndarray]:
     """Jump threshold and minimum separation of a root pair (METHOD §5.4).
 
     ``new``, ``prev`` (2, 3). A root that moved more than ``max_jump`` takes
-    its previous position moved by the neck's displacement; two roots closer
-    than ``min_separation`` are pushed apart about their midpoint. Returns
-    the roots and (2,) bool which were overridden.
+    its previous position moved by the neck's displacement (``mode="hold"``,
+    the paper's rule), or moves from there at most ``max_jump`` towards its
+    new position (``"clamp"``: a held root catches up with a body that really
+    turned, instead of staying behind for good); two roots closer than
+    ``min_separation`` are pushed apart about their midpoint. Returns the
+    roots and (2,) bool which were overridden.
     """
     out = new.copy()
     over = np.linalg.norm(new - prev, axis=1) > max_jump
-    out[over] = prev[over] + neck_disp
+    if mode == "clamp":
+        held = prev + neck_disp
+        step = new - held
+        n = np.linalg.norm(step, axis=1, keepdims=True)
+        out[over] = (held + step * np.minimum(1.0, max_jump / np.maximum(n, 1e-12)))[over]
+    elif mode == "hold":
+        out[over] = prev[over] + neck_disp
+    else:
+        raise ValueError(f"validate_roots: mode must be 'hold' or 'clamp', got {mode!r}")
     d = out[0] - out[1]
     sep = float(np.linalg.norm(d))
     if sep < min_separation:

@@ -299,7 +299,8 @@ class Tracker:
         sh = rigid if km is None else (1 - cfg.shoulder_kmeans_weight) * rigid + cfg.shoulder_kmeans_weight * km
         if not st.fresh:
             sh, _ = lb.validate_roots(sh, prev[sh_idx], neck - prev[J_["neck"]],
-                                      max_jump=cfg.shoulder_max_jump_m, min_separation=cfg.shoulder_min_separation_m)
+                                      max_jump=cfg.shoulder_max_jump_m, min_separation=cfg.shoulder_min_separation_m,
+                                      mode=cfg.shoulder_jump)
         joints[sh_idx] = sh
         conf[sh_idx] = conf[J_["neck"]]
         conf[[J_["left_hip"], J_["right_hip"]]] = conf[J_["pelvis"]]
