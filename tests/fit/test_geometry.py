@@ -222,3 +222,33 @@ def test_knee_recentre_undoes_the_pull_of_phantom_volume_between_the_thighs() ->
     recentred = fit_limb(leg, hip, down, mid_recentre=2.0, **kw)
     assert np.linalg.norm(plain.mid - knee) > 0.02  # the phantom does pull the plain fit
     assert np.linalg.norm(recentred.mid - knee) < 0.5 * np.linalg.norm(plain.mid - knee)
+
+
+def test_torso_line_takes_a_neck_placed_ahead_of_a_bending_trunk_back_onto_it() -> None:
+    """The paper turns the torso axis about the neck, so a neck placed 6 cm ahead of a trunk bent 25 degrees
+    stays ahead and the pelvis goes off behind; the halves' centroid line puts both back on the trunk."""
+    from bodypad.pipeline.fit.torso import centre_torso_line, refine_torso_axis
+
+    from .body import occupancy, skeleton
+
+    j = skeleton(bend_deg=25.0)
+    pts = occupancy(j).centres
+    free = np.ones(len(pts), bool)
+    neck, pelvis = j[J["neck"]], j[J["pelvis"]]
+    length = float(np.linalg.norm(neck - pelvis))
+    fwd = np.array([0.0, 1.0, 0.0])
+    off = neck + 0.06 * fwd
+    true_axis = (pelvis - neck) / length
+
+    def off_trunk(p):  # distance from the true neck-pelvis line
+        d = p - neck
+        return float(np.linalg.norm(d - (d @ true_axis) * true_axis))
+
+    axis, _ = refine_torso_axis(pts, free, off, np.array([0, 0, -1.0]), length, 0.16)
+    assert off_trunk(off + axis * length) > 0.03  # pivoting about a wrong neck: the pelvis is off the trunk
+    n2, a2 = centre_torso_line(pts, free, off, axis, length, 0.16)
+    assert off_trunk(n2) < 0.012 and off_trunk(n2 + a2 * length) < 0.012, (off_trunk(n2), off_trunk(n2 + a2 * length))
+    assert float(a2 @ true_axis) > np.cos(np.radians(3.0))
+    # nothing in the cylinder: unchanged
+    n3, a3 = centre_torso_line(pts, np.zeros(len(pts), bool), off, axis, length, 0.16)
+    assert np.allclose(n3, off) and np.allclose(a3, axis)

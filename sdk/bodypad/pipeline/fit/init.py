@@ -18,10 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from bodypad.models.config.fit import FitConfig
-from bodypad.pipeline.fit.geometry import centroid, cross3, in_cube, take_rows, unit, xy_dist
+from bodypad.pipeline.fit.geometry import centroid, cross3, in_cube, offsets, take_rows, unit, xy_dist
 from bodypad.pipeline.fit.model import BodyModel
 
-__all__ = ["InitGuess", "initial_guess", "facing_from_feet"]
+__all__ = ["InitGuess", "initial_guess", "facing_from_feet", "facing_from_arms"]
 
 _HEAD_COLUMN_M = 0.13
 """Radius of the column above the trunk in which the head is looked for, metres."""
@@ -174,6 +174,28 @@ def facing_from_feet(pts: np.ndarray, floor_z: float, lateral: np.ndarray, pelvi
         return 0.0
     fwd = cross3(lateral, [0.0, 0.0, 1.0])
     off = float(np.dot(foot - shin, fwd))
+    if abs(off) < min_offset_m:
+        return 0.0
+    return 1.0 if off > 0 else -1.0
+
+
+def facing_from_arms(pts: np.ndarray, lateral: np.ndarray, pelvis: np.ndarray, *, reach_m: float = 0.35,
+                     min_offset_m: float = 0.03, min_voxels: int = 20) -> float:
+    """Which way the player faces, from arms held out: +1 if forward is lateral × up, −1 if the opposite, 0 unknown.
+
+    Arms held away from the body sideways (a T-pose) are carried a little in
+    front of the shoulders' plane, never behind it: the centroid of the voxels
+    further than ``reach_m`` from the pelvis along ``lateral`` lies ahead of the
+    pelvis. The fallback when the feet say nothing (:func:`facing_from_feet`):
+    the BVH actor's T-pose, feet turned out, had its feet cue within 1 cm and
+    its arms 7.6 cm forward (docs/fitting.md, *Facing at initialisation*).
+    """
+    d = offsets(pts, pelvis)
+    out = np.abs(d @ lateral) > reach_m
+    if int(out.sum()) < min_voxels:
+        return 0.0
+    fwd = cross3(lateral, [0.0, 0.0, 1.0])
+    off = float(d[out].mean(axis=0) @ fwd)
     if abs(off) < min_offset_m:
         return 0.0
     return 1.0 if off > 0 else -1.0

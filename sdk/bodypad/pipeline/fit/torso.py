@@ -193,6 +193,32 @@ def refine_torso_axis(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_
     return a, n
 
 
+def centre_torso_line(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down: np.ndarray,
+                      length: float, radius: float, *, iterations: int = 2,
+                      coords: NeckCoords | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Move the torso's axis onto the line through its upper and lower halves' centroids (beyond the paper).
+
+    The paper turns the cylinder about the neck (:func:`refine_torso_axis`), so a neck placed off the trunk's
+    centre line (from a head that sits ahead of a bending spine) stays off it, and the pelvis, at the axis's
+    other end, goes off by as much the other way (the BVH walk: neck 45 mm ahead, pelvis 36 mm behind).
+    Here the halves' centroids inside the cylinder (``free`` voxels within ``radius`` of the axis) give the
+    line; the neck moves onto it at the same height along it. Returns (neck, unit axis_down); unchanged when
+    a half holds no voxel.
+    """
+    a = unit(axis_down)
+    for _ in range(iterations):
+        c = neck_coords(pts, neck, a, like=coords) if coords is not None else neck_coords(pts, neck, a)
+        inside = free & (c.r2 <= radius * radius)
+        up, _ = centroid(pts, inside & (c.s >= 0) & (c.s <= 0.5 * length))
+        lo, _ = centroid(pts, inside & (c.s > 0.5 * length) & (c.s <= length))
+        if up is None or lo is None:
+            break
+        a = unit(lo - up, fallback=a)
+        neck = up + a * float((neck - up) @ a)
+        coords = None  # the offsets were from the old neck
+    return neck, a
+
+
 def torso_mask(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray, length: float,
                lateral: np.ndarray, half_width: float, half_depth: float, *,
                top_margin: float = 0.0, bottom_margin: float = 0.0,

@@ -20,7 +20,7 @@ from bodypad.models.skeleton import JOINT_NAMES
 from bodypad.pipeline.fit import limbs as lb
 from bodypad.pipeline.fit import torso as ts
 from bodypad.pipeline.fit.geometry import Nearby, cross3, in_sphere, offsets, unit
-from bodypad.pipeline.fit.init import facing_from_feet, initial_guess
+from bodypad.pipeline.fit.init import facing_from_arms, facing_from_feet, initial_guess
 from bodypad.pipeline.fit.model import LIMBS, PART_INDEX, BodyModel, J
 from bodypad.pipeline.types import FitResult, Hull
 
@@ -169,6 +169,8 @@ class Tracker:
                                  gate_radius=0.3, bin_m=self.grid.voxel_m)
         lat = shape.lateral
         sign = facing_from_feet(pts, g.floor_z, lat, g.pelvis)
+        if sign == 0 and cfg.facing_from_arms:
+            sign = facing_from_arms(pts, lat, g.pelvis)
         if sign < 0:
             lat = -lat
         joints = np.zeros((NJ, 3))
@@ -249,6 +251,10 @@ class Tracker:
         from_neck = ts.neck_coords(pts, neck)  # the offsets for the torso axis, measurement and mask, the neck sphere
         axis_down, nt = ts.refine_torso_axis(pts, free, neck, axis0, md.torso_length.value, md.torso_r,
                                              iterations=cfg.torso_iterations, coords=from_neck)
+        if cfg.torso_axis == "line":
+            neck, axis_down = ts.centre_torso_line(pts, free, neck, axis_down, md.torso_length.value, md.torso_r,
+                                                   coords=from_neck)
+            from_neck = ts.neck_coords(pts, neck)
         pelvis = neck + axis_down * md.torso_length.value
         nc = ts.neck_coords(pts, neck, axis_down, like=from_neck)
         shape = ts.measure_torso(pts, free, neck, axis_down, md.torso_length.value, gate_radius=0.3,
@@ -411,7 +417,8 @@ class Tracker:
         continuity keeps a wrong sign for good (a T-pose with the feet apart,
         a fast turn through a round cross-section). Knees bend forward and the
         trunk bends forward: a knee held off its hip–foot line, or a spine
-        tilted from the vertical, votes for the side it points to. When the
+        tilted from the vertical, votes for the side it points to (a head off
+        the spine's line may vote too, ``facing_head_ahead_m``; off by default). When the
         decaying sum of votes says "backwards", every left and right point
         (and its tracked directions) swap sides and the lateral turns round.
         """
@@ -424,7 +431,7 @@ class Tracker:
         ahead = joints[J["head"]] - joints[J["neck"]]
         sp = unit(spine)
         ahead = float((ahead - (ahead @ sp) * sp) @ fwd)
-        if abs(ahead) > cfg.facing_head_ahead_m:
+        if cfg.facing_head_ahead_m > 0 and abs(ahead) > cfg.facing_head_ahead_m:
             vote += float(np.sign(ahead))
         if cfg.facing_knee_m > 0:
             for side in ("left", "right"):
