@@ -1,6 +1,7 @@
 """The fitter alone on the synthetic world: true silhouettes → Carver → Tracker → fit metrics.
 
     python docs/fitting_eval.py --subject man --seconds 60 [--motion FILE.bvh] [--scenario leave_return]
+                                [--set fit.KEY=VALUE ...]   (--seconds 0: the whole sequence)
     python docs/fitting_eval.py --pipeline --subject man --seconds 30 [--set fit.KEY=VALUE ...]
 
 ``--pipeline`` fits the hulls of the *full* pipeline (rendered images →
@@ -24,7 +25,8 @@ from pathlib import Path
 from types import SimpleNamespace
 
 
-def run(subject: str, motion: str, seconds: float | None, scenario: tuple[str, ...], voxel_m: float = 0.02) -> dict:
+def run(subject: str, motion: str, seconds: float | None, scenario: tuple[str, ...], voxel_m: float = 0.02,
+        overrides: dict | None = None) -> dict:
     from bodypad.harness import fit_metrics as fm
     from bodypad.models.config import PadConfig
     from bodypad.models.grid import VoxelGridSpec
@@ -35,7 +37,7 @@ def run(subject: str, motion: str, seconds: float | None, scenario: tuple[str, .
     world = World(subject=subject, motion=Path(motion) if motion.endswith((".bvh", ".json")) else motion,
                   seconds=seconds, scenario=scenario)
     lo, hi = world.play_volume
-    config = PadConfig()
+    config = PadConfig.model_validate({"fit": overrides or {}})
     grid = VoxelGridSpec(lo=tuple(lo), hi=tuple(hi), voxel_m=voxel_m)
     carver = Carver(world.cameras, grid, config.carve)
     tracker = Tracker(config.fit, grid)
@@ -150,20 +152,23 @@ def main() -> None:
     ap.add_argument("--scenario", action="append", default=None)
     ap.add_argument("--pipeline", action="store_true", help="fit the full pipeline's (cached) hulls")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="fit config override (JSON value), with --pipeline")
+                    help="fit config override (JSON value)")
     args = ap.parse_args()
+    seconds = args.seconds if args.seconds > 0 else None  # 0: the whole sequence
+    over = {}
+    for kv in args.set:
+        k, v = kv.split("=", 1)
+        try:
+            over[k.removeprefix("fit.")] = json.loads(v)
+        except json.JSONDecodeError:
+            over[k.removeprefix("fit.")] = v
     if args.pipeline:
-        over = {}
-        for kv in args.set:
-            k, v = kv.split("=", 1)
-            try:
-                over[k.removeprefix("fit.")] = json.loads(v)
-            except json.JSONDecodeError:
-                over[k.removeprefix("fit.")] = v
-        out = run_pipeline(args.subject, args.motion, args.seconds, over)
+        out = run_pipeline(args.subject, args.motion, seconds, over)
         print(summary_line(f"{args.subject}/{Path(args.motion).stem} {' '.join(args.set)}", out))
         return
-    out = run(args.subject, args.motion, args.seconds, tuple(["empty_start"] + (args.scenario or [])))
+    out = run(args.subject, args.motion, seconds, tuple(["empty_start"] + (args.scenario or [])), overrides=over)
+    if args.set:
+        print(summary_line(f"{args.subject}/{Path(args.motion).stem} {' '.join(args.set)}", out))
     print(json.dumps(out, indent=2))
 
 
