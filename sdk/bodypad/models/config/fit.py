@@ -62,7 +62,7 @@ class FitConfig(StrictModel):
     orientation_smoothing: float = Field(default=0.5, ge=0, lt=1, description="Weight of the previous frame in the torso's left-right direction.")
     # --- shoulders (§5.4) ---
     shoulder_kmeans_weight: float = Field(default=0.0, ge=0, le=1, description="Weight of the k-means shoulder estimate against the rigid one from the torso frame.")
-    shoulder_max_jump_m: float = Field(default=0.08, gt=0, description="A shoulder moving further than this in one frame takes the neck's displacement instead, metres.")
+    shoulder_max_jump_m: float = Field(default=0.08, gt=0, description="A shoulder moving further than this in one frame is a jump, handled as shoulder_jump says, metres.")
     shoulder_jump: Literal["hold", "clamp"] = Field(default="clamp", description="A shoulder that moved further than shoulder_max_jump_m in one frame: 'clamp' moves at most that far towards its new place; 'hold' takes the neck's displacement instead (the paper's rule; on the rigid shoulders of a torso that turned fast it never lets them come back: docs/fitting.md).")
     shoulder_min_separation_m: float = Field(default=0.2, gt=0, description="Shoulders closer than this are pushed apart, metres.")
     outer_cylinder_margin_m: float = Field(default=0.12, gt=0, description="The outer cylinder's radius exceeds the torso's by this, metres.")

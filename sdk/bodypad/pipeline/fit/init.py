@@ -188,7 +188,7 @@ def facing_from_arms(pts: np.ndarray, lateral: np.ndarray, pelvis: np.ndarray, *
     further than ``reach_m`` from the pelvis along ``lateral`` lies ahead of the
     pelvis. The fallback when the feet say nothing (:func:`facing_from_feet`):
     the BVH actor's T-pose, feet turned out, had its feet cue within 1 cm and
-    its arms 7.6 cm forward (docs/fitting.md, *Facing at initialisation*).
+    its arms 7.6 cm forward (docs/fitting.md, *Changes of 2026-12-18*).
     """
     d = offsets(pts, pelvis)
     out = np.abs(d @ lateral) > reach_m

@@ -207,7 +207,7 @@ def centre_torso_line(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_
     """
     a = unit(axis_down)
     for _ in range(iterations):
-        c = neck_coords(pts, neck, a, like=coords) if coords is not None else neck_coords(pts, neck, a)
+        c = neck_coords(pts, neck, a, like=coords)
         inside = free & (c.r2 <= radius * radius)
         up, _ = centroid(pts, inside & (c.s >= 0) & (c.s <= 0.5 * length))
         lo, _ = centroid(pts, inside & (c.s > 0.5 * length) & (c.s <= length))
