@@ -428,11 +428,12 @@ class Tracker:
         spine = joints[J["neck"]] - joints[J["pelvis"]]
         if np.hypot(spine[0], spine[1]) > np.sin(np.radians(cfg.facing_tilt_deg)) * np.linalg.norm(spine):
             vote += float(np.sign(spine @ fwd))
-        ahead = joints[J["head"]] - joints[J["neck"]]
-        sp = unit(spine)
-        ahead = float((ahead - (ahead @ sp) * sp) @ fwd)
-        if cfg.facing_head_ahead_m > 0 and abs(ahead) > cfg.facing_head_ahead_m:
-            vote += float(np.sign(ahead))
+        if cfg.facing_head_ahead_m > 0:  # off by default: computed only when it can vote
+            ahead = joints[J["head"]] - joints[J["neck"]]
+            sp = unit(spine)
+            ahead = float((ahead - (ahead @ sp) * sp) @ fwd)
+            if abs(ahead) > cfg.facing_head_ahead_m:
+                vote += float(np.sign(ahead))
         if cfg.facing_knee_m > 0:
             for side in ("left", "right"):
                 hip, knee, foot = joints[J[side + "_hip"]], joints[J[side + "_knee"]], joints[J[side + "_foot"]]
