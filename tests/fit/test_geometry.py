@@ -252,3 +252,77 @@ def test_torso_line_takes_a_neck_placed_ahead_of_a_bending_trunk_back_onto_it() 
     # nothing in the cylinder: unchanged
     n3, a3 = centre_torso_line(pts, np.zeros(len(pts), bool), off, axis, length, 0.16)
     assert np.allclose(n3, off) and np.allclose(a3, axis)
+
+
+def _hull_section(theta_deg: float, cams: np.ndarray, a: float = 0.19, b: float = 0.12, step: float = 0.01):
+    """Grid points of the 2-D visual hull of an ellipse (semi-axes a, b, major axis at ``theta_deg``) seen
+    from camera centres ``cams`` (K, 2): the points inside every camera's wedge of rays that meet it."""
+    th = np.radians(theta_deg)
+    e1, e2 = np.array([np.cos(th), np.sin(th)]), np.array([-np.sin(th), np.cos(th)])
+    g = np.arange(-0.45, 0.45 + 1e-9, step)
+    xy = np.stack(np.meshgrid(g, g), -1).reshape(-1, 2)
+    keep = np.ones(len(xy), bool)
+    t = np.linspace(0, 2 * np.pi, 720, endpoint=False)
+    rim = np.outer(np.cos(t), e1 * a) + np.outer(np.sin(t), e2 * b)
+    for c in cams:
+        base = np.arctan2(-c[1], -c[0])
+        wrap = lambda v: (np.arctan2(v[:, 1], v[:, 0]) - base + np.pi) % (2 * np.pi) - np.pi  # noqa: E731
+        r = wrap(rim - c)
+        ang = wrap(xy - c)
+        keep &= (ang >= r.min()) & (ang <= r.max())
+    return xy[keep]
+
+
+def test_tangent_direction_undoes_the_four_view_hulls_turn_of_the_torso_line() -> None:
+    """A 4-view hull's section of an ellipse is the polygon the cameras' grazing rays cut out; its
+    least-squares line turns towards the polygon's corners. The ellipse tangent to those rays does not."""
+    from bodypad.pipeline.fit.torso import tangent_direction
+
+    cams = np.array([[1.84, 1.54], [-1.54, 1.84], [-1.2, -2.08], [2.08, -1.2]])  # the synthetic rig's 4 views
+    worst_line, worst_tangent = 0.0, 0.0
+    for theta in range(0, 180, 15):
+        sec = _hull_section(theta, cams)
+        true = np.array([np.cos(np.radians(theta)), np.sin(np.radians(theta))])
+        off = lambda d: np.degrees(np.arccos(min(1.0, abs(float(d @ true)))))  # noqa: E731
+        worst_line = max(worst_line, off(line_fit_2d(sec)[0]))
+        t = tangent_direction(sec, cams, 0.005)
+        assert t is not None
+        worst_tangent = max(worst_tangent, off(t))
+    assert worst_line > 5.0, worst_line          # the bias the tangents are for
+    assert worst_tangent < 2.0, worst_tangent
+    # too few cameras, or one inside the section: no answer (the caller keeps the line)
+    assert tangent_direction(_hull_section(0, cams), cams[:2], 0.005) is None
+    assert tangent_direction(_hull_section(0, cams), np.array([[0.1, 0.0], *cams[1:]]), 0.005) is None
+
+
+def test_a_forearm_folded_across_the_chest_turns_the_torsos_lateral_less_without_it() -> None:
+    """A forearm held across the front of the chest lengthens the upper slab diagonally and turns its line
+    (15 degrees here); without last frame's forearms (``exclude``) the turn is halved (the upper arm in
+    front of the chest is still counted)."""
+    from bodypad.pipeline.fit.torso import measure_torso
+
+    from .body import GRID, occupancy, skeleton
+
+    j = skeleton(right_arm=((0.2, 1, -0.6), (-1, -0.3, 0.3)))  # elbow in front of the waist, hand at the chest
+    pts = occupancy(j, GRID).centres
+    neck, pelvis = j[J["neck"]], j[J["pelvis"]]
+    length = float(np.linalg.norm(pelvis - neck))
+    axis = (pelvis - neck) / length
+    free = np.ones(len(pts), bool)
+    off = lambda d: np.degrees(np.arccos(min(1.0, abs(float(d[0])))))  # noqa: E731  (true lateral: x)
+    plain = measure_torso(pts, free, neck, axis, length, gate_radius=0.3, bin_m=0.02)
+    segs = [(j[J[f"{s}_elbow"]], j[J[f"{s}_hand"]], 0.08) for s in ("left", "right")]
+    clean = measure_torso(pts, free, neck, axis, length, gate_radius=0.3, bin_m=0.02, exclude=segs)
+    assert off(plain.lateral) > 12.0, off(plain.lateral)
+    assert off(clean.lateral) < 0.6 * off(plain.lateral), (off(plain.lateral), off(clean.lateral))
+
+
+def test_a_retry_that_goes_elsewhere_needs_more_support_the_further_it_goes() -> None:
+    from bodypad.pipeline.fit.limbs import takes_retry
+
+    # the woman's Y-pose (docs/fitting.md): 528 voxels 0.55 m away (~0.9 limb lengths) against 516
+    assert takes_retry(516, 528, 0.9, margin=0.0)                # the old rule went into the phantom
+    assert not takes_retry(516, 528, 0.9, margin=0.05)
+    assert takes_retry(516, 600, 0.9, margin=0.05)               # clearly better: a lagging fit catches up
+    assert takes_retry(516, 517, 0.0, margin=0.05)               # a refinement in place: kept as before
+    assert not takes_retry(516, 516, 0.0, margin=0.05)

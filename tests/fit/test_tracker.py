@@ -124,7 +124,8 @@ def test_a_misplaced_hand_returns_to_its_forearm(release: float) -> None:
     # a position no voxel supports is taken (full pipeline: the man's left hand stayed 0.4 m off, in
     # empty space, through every Y-pose of the scripted session).
     frames = [skeleton(**_arms(1.0))] * 4
-    tr, res = _run(frames, Tracker(FitConfig(jump_release_support=release), GRID))
+    # (jump_hold_s=0: no time limit on the hold, so only the empty-space release can bring it back)
+    tr, res = _run(frames, Tracker(FitConfig(jump_release_support=release, jump_hold_s=0.0), GRID))
     st = tr._state
     elbow = st.joints[J["left_elbow"]]
     wrong = elbow + np.array([0.0, -0.2, -0.2])      # forearm folded down and back, into empty space
@@ -137,6 +138,29 @@ def test_a_misplaced_hand_returns_to_its_forearm(release: float) -> None:
         assert err < 0.08, err
     else:
         assert err > 0.15, err   # the old rule keeps it off: the test can tell the two apart
+
+
+@pytest.mark.parametrize("hold", [3, 0])  # frames (jump_hold_s = hold × DT)
+def test_a_limb_held_back_where_other_voxels_are_comes_back_after_jump_hold_s(hold: int) -> None:
+    # A forearm folded up onto the upper arm, then flung straight out in one frame: the return is "an
+    # impossible jump", and the held (folded) forearm lies along voxels (the upper arm's), so the
+    # empty-space release never fires: without a limit it stays folded for good (BVH arms_bend: the
+    # man's right foot folded up at the hip for 7 s while the leg stood straight).
+    t_arms = dict(left_arm=((-1, 0, 1e-3), (-1, 0, 1e-3)), right_arm=((1, 0, 1e-3), (1, 0, 1e-3)))
+
+    def folded(k: float) -> dict:  # the left elbow bent upwards by 170·k degrees
+        a = np.radians(170.0 * k)
+        return dict(left_arm=((-1, 0, 1e-3), (-np.cos(a), 0.0, np.sin(a))), right_arm=t_arms["right_arm"])
+
+    frames = ([skeleton(**t_arms)] * 6 + [skeleton(**folded(i / 8)) for i in range(9)] + [skeleton(**folded(1.0))] * 3
+              + [skeleton(**t_arms)] * 8)
+    _, res = _run(frames, Tracker(FitConfig(jump_hold_s=hold * DT), GRID))
+    err = [float(np.linalg.norm(r.joints[J["left_hand"]] - j[J["left_hand"]])) for r, j in res]
+    back = err[-8 + hold + 1:]                      # the frames after the hold has run out
+    if hold:
+        assert max(back) < 0.05, err
+    else:
+        assert min(back) > 0.3, err  # held folded at the shoulder for good: the test tells the two apart
 
 
 def test_a_finer_grid_is_fitted_at_the_20mm_density_and_every_voxel_is_labelled() -> None:
@@ -166,3 +190,26 @@ def test_a_finer_grid_is_fitted_at_the_20mm_density_and_every_voxel_is_labelled(
         res = tr.update(hull, i * DT)
     assert res.tracked and len(res.labels) == len(hull) and (res.labels >= 0).mean() > 0.9
     assert np.linalg.norm(res.joints - frames[-1], axis=1).mean() < 0.05
+
+
+def test_shoulders_stay_with_a_neck_that_is_held_back() -> None:
+    # The shoulders are placed from the neck before the jump limit may hold the neck back; left where they
+    # were, they drifted by the neck estimate's error every frame it stayed held (22 m in 3 s of the broad
+    # man's BVH arms_bend).
+    tr, res = _run([skeleton(**_arms(1.0))] * 4)
+    prev = tr._state.joints.copy()
+    joints = prev.copy()
+    joints[[J["neck"], J["left_shoulder"], J["right_shoulder"]]] += np.array([0.0, 0.0, -0.5])  # a neck 0.5 m off
+    tr._constrain(joints, np.ones(15), prev, np.zeros(3), DT)
+    assert np.allclose(joints[J["neck"]], prev[J["neck"]])
+    for s in ("left_shoulder", "right_shoulder"):
+        assert np.allclose(joints[J[s]], prev[J[s]]), s
+
+
+def test_a_fit_with_its_pelvis_below_the_floor_fails_validation() -> None:
+    frames = [skeleton(**_arms(1.0))] * 8
+    tr, res = _run(frames[:4])
+    assert res[-1][0].tracked
+    tr._state.floor_z = 2.0  # as if the fitted pelvis had gone under the floor
+    states = [tr.update(occupancy(j), (4 + i) * DT).tracked for i, j in enumerate(frames[4:])]
+    assert not all(states), states

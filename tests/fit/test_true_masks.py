@@ -36,12 +36,12 @@ def _hulls(subject: str) -> tuple:
         tr = world.truth(i)
         if tr.player_present and tr.in_volume:
             frames.append((tr.t, carver.carve(tr.player_masks), tr.joints))
-    return grid, tuple(frames)
+    return grid, tuple(frames), tuple(c.centre for c in world.cameras)
 
 
 def _track(subject: str, **fit):
-    grid, frames = _hulls(subject)
-    tracker = Tracker(PadConfig.model_validate({"fit": fit}).fit, grid)
+    grid, frames, cams = _hulls(subject)
+    tracker = Tracker(PadConfig.model_validate({"fit": fit}).fit, grid, cameras=cams)
     return tracker, [(tracker.update(h, t), j) for t, h, j in frames]
 
 
@@ -53,3 +53,24 @@ def test_man_true_masks_mpjpe_and_no_folded_forearms() -> None:
     # hands: the forearm must not fold back (a hand at the shoulder is ~0.3 m off an outstretched hand)
     hands = err[:, [J["left_hand"], J["right_hand"]]]
     assert np.percentile(hands, 90) < 0.09, np.percentile(hands, 90, axis=0)
+
+
+def _yaw_error_deg(res) -> np.ndarray:
+    """Per frame, the angle (about z) between the fitted and the true shoulder lines, degrees."""
+    out = []
+    for r, j in res:
+        a, b = r.joints[J["left_shoulder"]] - r.joints[J["right_shoulder"]], j[J["left_shoulder"]] - j[J["right_shoulder"]]
+        out.append(np.degrees(np.arctan2(a[0] * b[1] - a[1] * b[0], a[0] * b[0] + a[1] * b[1])))
+    return np.array(out)
+
+
+def test_the_cameras_tangents_take_the_four_view_hulls_turn_out_of_the_torsos_lateral() -> None:
+    """A 4-view hull's torso section is the polygon the cameras' grazing rays cut out, and its least-squares
+    line turns towards the polygon's corners: the fitted shoulder line is turned several degrees, the same
+    way every frame. From the rays themselves (the cameras given to the tracker) the turn is gone."""
+    _, line = _track("man", lateral_from="line")
+    _, tang = _track("man", lateral_from="tangents")
+    up = [k for k, (r, j) in enumerate(line) if abs(j[J["neck"], 2] - j[J["pelvis"], 2]) > 0.9 * np.linalg.norm(j[J["neck"]] - j[J["pelvis"]])]
+    e_line, e_tang = np.median(_yaw_error_deg(line)[up]), np.median(_yaw_error_deg(tang)[up])
+    assert abs(e_line) > 4.0, e_line
+    assert abs(e_tang) < 2.0, e_tang

@@ -169,7 +169,7 @@ def bench_fit(*, subject: str = "man", motion: Any = "session", frames: int = 10
     carver = Carver(world.cameras, grid, config.carve)
     idx = [i for i in range(start, world.n_frames) if world.truth(i).player_present][:frames]
     hulls = [(world.truth(i).t, carver.carve(world.truth(i).player_masks)) for i in idx]
-    tracker = Tracker(config.fit, grid)
+    tracker = Tracker(config.fit, grid, cameras=world.cameras)
     for t, h in hulls[:5]:
         tracker.update(h, t)
     tracker.reset()

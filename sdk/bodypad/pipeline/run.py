@@ -131,7 +131,7 @@ class Pipeline:
         if self.segmenter is None:
             self.segmenter = Segmenter(rig, config.segment, registry)
         self.carver = Carver(self.cameras, self.grid, config.carve)
-        self.tracker = Tracker(config.fit, self.grid)
+        self.tracker = Tracker(config.fit, self.grid, cameras=self.cameras)
         self.interpreter = interpreter
         self.player_selector = PlayerSelector(self.grid, min_voxels=config.fit.min_voxels)
         self.workers = int(workers) if workers is not None else default_workers(len(rig.cameras))

@@ -14,7 +14,7 @@ from bodypad.pipeline.fit.geometry import (axis_coords, centroid, in_sphere, kme
                                             sq_dist, sq_norms, take_rows, unit)
 
 __all__ = ["segment_dist2", "assign_to_limbs", "init_shoulder", "kmeans_roots", "validate_roots",
-           "LimbFit", "fit_limb", "two_bone", "extremity"]
+           "LimbFit", "fit_limb", "two_bone", "extremity", "takes_retry"]
 
 
 def segment_dist2(pts: np.ndarray, a: np.ndarray, b: np.ndarray, *, from_a: list | None = None) -> np.ndarray:
@@ -311,6 +311,20 @@ def _fit_limb_best(pts: np.ndarray, root: np.ndarray, r_out: np.ndarray, *, L1: 
                 best, best_score = LimbFit(mid, end, n_mid, n_end, upper, lower), score
     assert best is not None
     return best
+
+
+def takes_retry(support: int, retry_support: int, moved: float, *, margin: float) -> bool:
+    """Whether a retried chain replaces the fitted one (beyond the paper).
+
+    ``support``, ``retry_support``: voxels in each chain's cylinders; ``moved``: how far the retry's end
+    lies from the fitted end, in limb lengths. The retry must hold more voxels, and more by
+    ``margin`` × ``moved`` of them the further it goes: a straightened arm that goes elsewhere needs
+    clearly more support than a fit that stays (the woman's raised arm at the top of a Y-pose: the
+    retry went 0.55 m forward into the 4-view hull's phantom beside the head with 528 voxels against
+    the fitted arm's 516, and the arm stayed folded there), while one that only refines the fitted
+    chain (``moved`` ≈ 0) is kept as before whenever it holds more.
+    """
+    return retry_support > support * (1.0 + margin * moved)
 
 
 def two_bone(root: np.ndarray, end: np.ndarray, hint_mid: np.ndarray, L1: float, L2: float) -> tuple[np.ndarray, np.ndarray]:

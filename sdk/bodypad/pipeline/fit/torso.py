@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bodypad.pipeline.fit.limbs import segment_dist2
 from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_cube, in_sphere, line_fit_2d,
                                             median, offsets, sq_norms, take_rows, unit)
 
@@ -253,10 +254,58 @@ def _projected(d: np.ndarray, axis_down: np.ndarray) -> tuple[np.ndarray, np.nda
     return np.stack([e1, e2]), np.stack([d @ e1, d @ e2], axis=1)
 
 
+def tangent_direction(xy: np.ndarray, cams: np.ndarray, pad: float) -> np.ndarray | None:
+    """Major axis (2,) of the ellipse tangent to every camera's two outermost rays past the points (beyond the paper).
+
+    ``xy`` (N, 2): a cross-section's voxel centres in a plane; ``cams`` (K, 2): the camera centres projected
+    into that plane along the section's axis (a camera's silhouette edges of a prism along that axis are
+    planes through the camera and the axis direction, so in the plane they are the two rays from the
+    projected centre that graze the section). ``pad``: how far past the voxel centres the surface lies
+    (half a voxel). A visual hull's section is the polygon those rays cut out; its least-squares line
+    turns towards the polygon's corners (−6 to −11° on the synthetic sessions with 4 cameras, 0.6° with 8:
+    docs/fitting.md), while the body's section is tangent to the rays themselves. Each ray is a line
+    ``l`` with ``lᵀ C* l = 0`` for the ellipse's dual conic ``C*``: linear in its six entries, solved by
+    SVD. Returns None with fewer than three cameras or when the fit is not an ellipse.
+    """
+    if len(cams) < 3 or len(xy) < 10:
+        return None
+    c0 = xy.mean(axis=0)
+    cam = cams - c0                                        # (K, 2), the section's centre at the origin
+    dist = np.hypot(cam[:, 0], cam[:, 1])
+    if float(dist.min()) < 0.3:
+        return None  # a camera inside the section: no silhouette edge to use
+    w = -cam / dist[:, None]                               # each camera's unit direction to the centre
+    vx = (xy[:, 0] - c0[0])[None, :] - cam[:, :1]          # (K, N) offsets of the points from each camera
+    vy = (xy[:, 1] - c0[1])[None, :] - cam[:, 1:]
+    # the points' angles off that direction, by their tangents (all within ±90°: the section is far smaller
+    # than its distance), so the outermost rays pass the points of extreme tangent
+    along = w[:, :1] * vx + w[:, 1:] * vy
+    if float(along.min()) <= 0.0:
+        return None  # a point beside or behind a camera: no ray past the section from there
+    tan = (w[:, :1] * vy - w[:, 1:] * vx) / along
+    ang = np.arctan(np.stack([tan.min(axis=1), tan.max(axis=1)], axis=1)) + np.array([-1.0, 1.0]) * (pad / dist)[:, None]
+    base = np.arctan2(w[:, 1], w[:, 0])[:, None] + ang     # (K, 2) the rays' directions
+    u0, u1 = np.cos(base).ravel(), np.sin(base).ravel()
+    cx, cy = np.repeat(cam[:, 0], 2), np.repeat(cam[:, 1], 2)
+    l0, l1, l2 = -u1, u0, u1 * cx - u0 * cy               # each ray's line n·x + c = 0, n = (-u1, u0)
+    rows = np.stack([l0 * l0, 2 * l0 * l1, l1 * l1, 2 * l0 * l2, 2 * l1 * l2, l2 * l2], axis=1)
+    a, b, c, d, e, f = np.linalg.svd(rows)[2][-1]
+    dual = np.array([[a, b, d], [b, c, e], [d, e, f]])
+    if abs(np.linalg.det(dual)) < 1e-18:
+        return None
+    ev, v = np.linalg.eigh(np.linalg.inv(dual)[:2, :2])  # the point conic's quadratic part
+    if ev[0] * ev[1] <= 0:
+        return None  # a hyperbola or degenerate: the rays do not enclose an ellipse
+    return v[:, int(np.argmin(np.abs(ev)))]  # the major axis: the smaller curvature
+
+
 def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down: np.ndarray, length: float,
                   *, gate_radius: float, bin_m: float, prev_lateral: np.ndarray | None = None,
                   upper: tuple[float, float] = (0.1, 0.5), lower: tuple[float, float] = (0.5, 0.95),
-                  coords: NeckCoords | None = None) -> TorsoShape:
+                  coords: NeckCoords | None = None,
+                  exclude: list[tuple[np.ndarray, np.ndarray, float]] | None = None,
+                  cameras: np.ndarray | None = None, tangent_max_deg: float = 20.0,
+                  tangent_top: float = 0.1) -> TorsoShape:
     """Torso orientation and size from projected slices (METHOD §5.3).
 
     The non-head voxels of the slab between the neck and mid-torso (``upper``
@@ -273,11 +322,26 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
     s, r2 = c.s, c.r2
     gate = free & (r2 <= gate_radius * gate_radius)
     up = gate & (s >= upper[0] * length) & (s <= upper[1] * length)
-    basis, xy = _projected(take_rows(c.d, up), axis_down)
+    d_up = take_rows(c.d, up)
+    s_up = s[up] if cameras is not None else None
+    if exclude:
+        # beyond the paper: voxels near the given segments (last frame's forearms) are not torso
+        keep = np.ones(len(d_up), bool)
+        for a, b, r in exclude:
+            keep &= segment_dist2(d_up, a - neck, b - neck) > r * r
+        d_up = d_up[keep]
+        s_up = s_up[keep] if s_up is not None else None
+    basis, xy = _projected(d_up, axis_down)
     if len(xy) < 10:
         lat = prev_lateral if prev_lateral is not None else np.array([1.0, 0.0, 0.0])
         return TorsoShape(lat, None, None, 1.0)
     d2, sd_along, sd_across = line_fit_2d(xy)
+    if cameras is not None:
+        # below the shoulders' level only: arms held out sideways are cut by the gate there, and the cut
+        # ends are no silhouette edges (a T-pose turned the tangents 10 degrees)
+        t2 = tangent_direction(xy[s_up >= tangent_top * length], (cameras - neck) @ basis.T, 0.5 * bin_m)
+        if t2 is not None and abs(float(t2 @ d2)) >= np.cos(np.radians(tangent_max_deg)):
+            d2 = t2  # within reach of the line's bias; further off (a bent trunk, arms in the slab): the line
     lat = unit(d2[0] * basis[0] + d2[1] * basis[1])
     if prev_lateral is not None and float(np.dot(lat, prev_lateral)) < 0:
         lat = -lat

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -46,6 +47,8 @@ class _State:
     dirs: dict[str, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     disp: np.ndarray = field(default_factory=lambda: np.zeros((NJ, 3)))
     facing: float = 0.0  # decaying sum of front/back votes (positive: the lateral's sign is right)
+    held: np.ndarray = field(default_factory=lambda: np.zeros(NJ, np.int64))  # frames each joint's jump was held back
+    floor_z: float = -np.inf  # the hull's lowest voxel at initialisation (the floor)
 
 
 def _spread_labels(sub_labels: np.ndarray, keep: np.ndarray, m: int) -> np.ndarray:
@@ -68,6 +71,11 @@ class Tracker:
         The fitting thresholds.
     grid:
         The voxel grid the hulls come from (its voxel size sets bin widths).
+    cameras:
+        Optional: the cameras the hulls were carved from (:class:`bodypad.camera.Camera` objects or an (K, 3)
+        array of their centres, world). With them the torso's left-right direction comes from the
+        cameras' silhouette edges (``fit.lateral_from = "tangents"``) instead of the hull's least-squares line,
+        which a 4-view hull turns by 6–11°.
 
     Examples
     --------
@@ -77,9 +85,13 @@ class Tracker:
     ('tracked', (15, 3))
     """
 
-    def __init__(self, config: FitConfig, grid: VoxelGridSpec) -> None:
+    def __init__(self, config: FitConfig, grid: VoxelGridSpec, cameras: Any = None) -> None:
         self.config = config
         self.grid = grid
+        self._cams: np.ndarray | None = None
+        if cameras is not None:
+            cams = [getattr(c, "centre", c) for c in cameras]
+            self._cams = np.asarray(cams, dtype=np.float64).reshape(-1, 3) if len(cams) else None
         self.model: BodyModel | None = None
         self._state: _State | None = None
         self._bad = 0
@@ -187,7 +199,7 @@ class Tracker:
             joints[J[mname]] = joints[J[r]] + d * L1
             joints[J[e]] = joints[J[mname]] + d * L2
         st = _State(joints=joints, cs=g.torso_centre, lateral=lat,
-                    head_count=int(in_sphere(pts, g.head, md.head_r).sum()), t=t, fresh=True)
+                    head_count=int(in_sphere(pts, g.head, md.head_r).sum()), t=t, fresh=True, floor_z=g.floor_z)
         log.debug("initialised: stature %.3f m, facing sign %+.0f", g.stature, sign)
         return st
 
@@ -257,8 +269,19 @@ class Tracker:
             from_neck = ts.neck_coords(pts, neck)
         pelvis = neck + axis_down * md.torso_length.value
         nc = ts.neck_coords(pts, neck, axis_down, like=from_neck)
+        exclude = None
+        if cfg.lateral_without_forearms > 0 and not st.fresh:
+            shift = neck - prev[J_["neck"]]
+            exclude = []
+            for side in ("left", "right"):
+                R2 = md.limb(side + "_arm")[3]
+                el, ha = prev[J_[side + "_elbow"]] + shift, prev[J_[side + "_hand"]] + shift
+                tip = ha + unit(ha - el) * md.hand_length
+                exclude.append((el, tip, cfg.lateral_without_forearms * R2))
         shape = ts.measure_torso(pts, free, neck, axis_down, md.torso_length.value, gate_radius=0.3,
-                                 bin_m=self.grid.voxel_m, prev_lateral=st.lateral, coords=nc)
+                                 bin_m=self.grid.voxel_m, prev_lateral=st.lateral, coords=nc, exclude=exclude,
+                                 cameras=self._cams if cfg.lateral_from == "tangents" else None,
+                                 tangent_max_deg=cfg.lateral_tangent_max_deg, tangent_top=cfg.lateral_tangent_top)
         lat = shape.lateral
         w = cfg.orientation_smoothing
         # a round cross-section says little about the left-right direction: trust the line fit
@@ -315,10 +338,13 @@ class Tracker:
         self._fit_limbs(pts, free, labels, joints, conf, prev, lat, axis_down, st)
 
         if not st.fresh:
-            self._constrain(joints, conf, prev, cs - prev_cs, t - st.t, pts=pts)
+            self._constrain(joints, conf, prev, cs - prev_cs, t - st.t, pts=pts, held_frames=st.held)
             if self._facing_vote(joints, lat, st):
                 lat = -lat
         ok = fill >= cfg.min_torso_fill and nh > 0 and bool(np.all(np.isfinite(joints)))
+        # a pelvis below the floor is no body: the track has turned over (the broad man's BVH arms_bend: head on
+        # the floor, pelvis 0.2 m under it, for 4 s); failing validation, it is re-initialised
+        ok = ok and float(joints[J_["pelvis"], 2]) > st.floor_z
         # carry
         st.disp = joints - prev
         st.joints = joints
@@ -396,7 +422,9 @@ class Tracker:
                 if np.sqrt(dd[far]) - float(np.linalg.norm(fit.end - root)) > cfg.limb_reach_retry * (L1 + L2):
                     fdir = unit(limb_pts[far] - root, fallback=out_dir)
                     fit2 = lb.fit_limb(limb_pts, root, out_dir, prev_dirs=(fdir, fdir), mode="tracked", **kw)
-                    if int(fit2.upper_mask.sum() + fit2.lower_mask.sum()) > support:
+                    moved = float(np.linalg.norm(fit2.end - fit.end)) / (L1 + L2)
+                    if lb.takes_retry(support, int(fit2.upper_mask.sum() + fit2.lower_mask.sum()), moved,
+                                      margin=cfg.limb_reach_retry_margin):
                         fit = fit2
             joints[J[mname]] = fit.mid
             joints[J[e]] = fit.end
@@ -448,12 +476,13 @@ class Tracker:
         log.debug("front and back swapped (facing votes %.1f)", st.facing)
         for a, b in _SWAP:
             joints[[a, b]] = joints[[b, a]]
+            st.held[[a, b]] = st.held[[b, a]]
         st.dirs = {_MIRROR.get(n, n): v for n, v in st.dirs.items()}
         st.facing = 0.0
         return True
 
     def _constrain(self, joints: np.ndarray, conf: np.ndarray, prev: np.ndarray, body_disp: np.ndarray,
-                   dt: float, pts: np.ndarray | None = None) -> None:
+                   dt: float, pts: np.ndarray | None = None, held_frames: np.ndarray | None = None) -> None:
         """No impossible jumps (beyond the paper's validation).
 
         A torso point moving faster than ``max_joint_speed_m_s`` takes its
@@ -468,29 +497,51 @@ class Tracker:
         left hand held 0.4 m off, in empty space, through every Y-pose of the
         scripted session). Comparing the two segments' counts instead (jump
         when the new one has more) let the woman's raised arms jump down into
-        the denser hair and shoulders.
+        the denser hair and shoulders. A jump is held back for at most
+        ``jump_hold_s`` in a row (``held_frames`` counts, per joint): a segment
+        held folded onto its neighbour lies along voxels and was never released
+        (BVH arms_bend: a foot folded up at the hip for 7 s).
         """
         if dt <= 0:
             return
         lim = self.config.max_joint_speed_m_s * dt
         for k in (J["head"], J["neck"], J["pelvis"]):
             if np.linalg.norm(joints[k] - prev[k] - body_disp) > lim:
+                moved = prev[k] + body_disp - joints[k]
                 joints[k] = prev[k] + body_disp
                 conf[k] *= 0.5
+                if k == J["neck"]:
+                    # the shoulders were placed from the neck before it was held back: they go with it. Left
+                    # where they were, they drifted by the held neck's error every frame it stayed held
+                    # (validate_roots moves them with the neck's *estimate*): the broad man's shoulders
+                    # were 22 m off after 3 s of BVH arms_bend
+                    joints[[J["left_shoulder"], J["right_shoulder"]]] += moved
         release = self.config.jump_release_support
         check = pts is not None and len(pts) > 0 and release > 0
+        hold_s = self.config.jump_hold_s if held_frames is not None else 0.0
+        most = max(1, int(round(hold_s / dt))) if hold_s > 0 else 0  # frames a jump may be held back
         for name, (r, mname, e) in LIMBS.items():
             L1, L2, R1, R2 = self.model.limb(name)
             for (parent, child), radius, length in (((J[r], J[mname]), R1, L1), ((J[mname], J[e]), R2, L2)):
                 rel, prel = joints[child] - joints[parent], prev[child] - prev[parent]
-                if np.linalg.norm(rel - prel) > lim:
-                    held = joints[parent] + unit(prel) * np.linalg.norm(rel)
-                    if check:
-                        # the far half of the held segment (the near half always meets the joint's voxels)
-                        expected = 0.5 * np.pi * radius * radius * length / self.grid.voxel_m ** 3 / self._stride
-                        half = 0.5 * (joints[parent] + held)
-                        near = lb.segment_dist2(pts, half, held) <= (1.8 * radius) ** 2
-                        if np.count_nonzero(near) < release * expected:
-                            continue  # the held segment is in empty space: take the jump
-                    joints[child] = held
-                    conf[child] *= 0.5
+                if np.linalg.norm(rel - prel) <= lim:
+                    if most:
+                        held_frames[child] = 0
+                    continue
+                if most and held_frames[child] >= most:
+                    held_frames[child] = 0  # held back for long enough: what the fit keeps finding is taken
+                    continue
+                held = joints[parent] + unit(prel) * np.linalg.norm(rel)
+                if check:
+                    # the far half of the held segment (the near half always meets the joint's voxels)
+                    expected = 0.5 * np.pi * radius * radius * length / self.grid.voxel_m ** 3 / self._stride
+                    half = 0.5 * (joints[parent] + held)
+                    near = lb.segment_dist2(pts, half, held) <= (1.8 * radius) ** 2
+                    if np.count_nonzero(near) < release * expected:
+                        if most:
+                            held_frames[child] = 0
+                        continue  # the held segment is in empty space: take the jump
+                joints[child] = held
+                conf[child] *= 0.5
+                if most:
+                    held_frames[child] += 1
