@@ -43,8 +43,8 @@ def main() -> None:
     lo, hi = world.play_volume
     grid = VoxelGridSpec(lo=tuple(lo), hi=tuple(hi), voxel_m=0.02)
     carver = Carver(world.cameras, grid, PadConfig().carve)
-    trackers = {"before": Tracker(PadConfig.model_validate({"fit": before}).fit, grid),
-                "now": Tracker(PadConfig().fit, grid)}
+    trackers = {"before": Tracker(PadConfig.model_validate({"fit": before}).fit, grid, cameras=world.cameras),
+                "now": Tracker(PadConfig().fit, grid, cameras=world.cameras)}
     for i in range(args.frame + 1):
         truth = world.truth(i)
         hull = carver.carve(truth.player_masks)

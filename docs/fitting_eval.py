@@ -40,7 +40,7 @@ def run(subject: str, motion: str, seconds: float | None, scenario: tuple[str, .
     config = PadConfig.model_validate({"fit": overrides or {}})
     grid = VoxelGridSpec(lo=tuple(lo), hi=tuple(hi), voxel_m=voxel_m)
     carver = Carver(world.cameras, grid, config.carve)
-    tracker = Tracker(config.fit, grid)
+    tracker = Tracker(config.fit, grid, cameras=world.cameras)
     truths, joints, tracked = [], [], []
     for i in range(world.n_frames):
         tr = world.truth(i)
@@ -118,7 +118,11 @@ def run_pipeline(subject: str, motion: str, seconds: float | None, overrides: di
     lo, hi, vox = data["grid"]
     grid = VoxelGridSpec(lo=lo, hi=hi, voxel_m=vox)
     config = PadConfig.model_validate({"carve": {"voxel_m": vox}, "fit": overrides or {}})
-    tracker = Tracker(config.fit, grid)
+    from bodypad.synthetic import World
+
+    cams = World(subject=subject, motion=Path(motion) if motion.endswith((".bvh", ".json")) else motion,
+                 cameras=4, seconds=1.0).cameras  # the rig the cached hulls were carved with
+    tracker = Tracker(config.fit, grid, cameras=cams)
     selector = PlayerSelector(grid, min_voxels=config.fit.min_voxels)
     joints, tracked, ms = [], [], []
     for t, idx, views, nv in zip(data["t"], data["idx"], data["views"], data["n_views"]):

@@ -86,7 +86,7 @@ def picture(subject: str, phases: list[str]) -> list[Path]:
     config = PadConfig()
     grid = VoxelGridSpec(lo=tuple(lo), hi=tuple(hi), voxel_m=0.02)
     carver = Carver(world.cameras, grid, config.carve)
-    tracker = Tracker(config.fit, grid)
+    tracker = Tracker(config.fit, grid, cameras=world.cameras)
     hits: dict[str, list] = {}
     for i in range(world.n_frames):
         truth = world.truth(i)

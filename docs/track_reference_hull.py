@@ -39,7 +39,11 @@ def outside_body(points: np.ndarray, ref: np.ndarray) -> np.ndarray:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--grow", type=float, default=0.0, help="grow the reference body by this, metres")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="fit config override (JSON value)")
     args = ap.parse_args()
+    import json
+
+    over = {k: json.loads(v) for k, v in (kv.split("=", 1) for kv in args.set)}
     from conftest import data_dir
     import realclip as rc
 
@@ -63,7 +67,9 @@ def main() -> None:
     grid = default_grid(rig, CarveConfig())
     ijk = np.stack(np.meshgrid(*[np.arange(k) for k in grid.shape], indexing="ij"), -1).reshape(-1, 3)
     centres = np.asarray(grid.lo) + (ijk + 0.5) * grid.voxel_m
-    pipe = Pipeline(rig, load_config(None), make_plugin_manager())
+    config = load_config(None)
+    config = config.model_validate({**config.model_dump(), "fit": {**config.fit.model_dump(), **over}})
+    pipe = Pipeline(rig, config, make_plugin_manager())
     records, sizes = [], []
     for i in range(len(ref)):
         box = np.all((centres >= np.nanmin(ref[i], 0) - 0.3) & (centres <= np.nanmax(ref[i], 0) + 0.3), axis=1)
