@@ -87,7 +87,10 @@ def test_fit(benchmark, moving_sequence):
     from bodypad.pipeline.fit import Tracker
 
     seq = moving_sequence
-    tracker = Tracker(PadConfig().fit, _grid(seq.world, 0.02))
+    from bodypad.camera import CameraGroup
+
+    # the cameras as the pipeline gives them (the torso's left-right direction uses them)
+    tracker = Tracker(PadConfig().fit, _grid(seq.world, 0.02), cameras=CameraGroup.from_rig(seq.world.rig))
     for r in seq.results[: seq.skip]:
         tracker.update(r.hull, r.t)
     moving = iter(seq.results[seq.skip:seq.held])

@@ -304,7 +304,7 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
                   upper: tuple[float, float] = (0.1, 0.5), lower: tuple[float, float] = (0.5, 0.95),
                   coords: NeckCoords | None = None,
                   exclude: list[tuple[np.ndarray, np.ndarray, float]] | None = None,
-                  cameras: np.ndarray | None = None, tangent_max_deg: float = 20.0,
+                  cameras: np.ndarray | None = None, tangent_max_deg: float = 10.0,
                   tangent_top: float = 0.1) -> TorsoShape:
     """Torso orientation and size from projected slices (METHOD §5.3).
 
