@@ -10,9 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bodypad.pipeline.fit.limbs import segment_dist2
 from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_cube, in_sphere, line_fit_2d,
                                             median, offsets, sq_norms, take_rows, unit)
+from bodypad.pipeline.fit.limbs import segment_dist2
 
 __all__ = [
     "mean_shift_cube", "track_head", "validate_head", "head_top_reach", "anchor_head_top", "refine_neck",
@@ -316,7 +316,11 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
     bins along each axis (so that arms beside the torso, separated by a gap,
     are not counted) gives the width and the depth.
     ``prev_lateral`` fixes the line's sign (continuity). ``coords``: :func:`neck_coords` of ``pts``,
-    ``neck`` and ``axis_down`` when already computed.
+    ``neck`` and ``axis_down`` when already computed. Beyond the paper: ``exclude`` (segment end points
+    a, b and a radius, world) leaves the voxels near those segments out of the left-right fit (last
+    frame's forearms); with ``cameras`` (K, 3) world centres, the left-right direction is the one of
+    :func:`tangent_direction` on the slab's voxels from ``tangent_top`` of the length down, wherever it is
+    within ``tangent_max_deg`` of the line's.
     """
     c = neck_coords(pts, neck, axis_down) if coords is None else coords
     s, r2 = c.s, c.r2
@@ -337,8 +341,9 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
         return TorsoShape(lat, None, None, 1.0)
     d2, sd_along, sd_across = line_fit_2d(xy)
     if cameras is not None:
-        # below the shoulders' level only: arms held out sideways are cut by the gate there, and the cut
-        # ends are no silhouette edges (a T-pose turned the tangents 10 degrees)
+        # from ``tangent_top`` of the torso length down (default: the line's whole slab; 0.25 keeps arms held
+        # out sideways, whose ends the gate cuts, out of it — a T-pose turned the tangents 10° — but measured
+        # worse over the sessions: docs/fitting.md)
         t2 = tangent_direction(xy[s_up >= tangent_top * length], (cameras - neck) @ basis.T, 0.5 * bin_m)
         if t2 is not None and abs(float(t2 @ d2)) >= np.cos(np.radians(tangent_max_deg)):
             d2 = t2  # within reach of the line's bias; further off (a bent trunk, arms in the slab): the line
