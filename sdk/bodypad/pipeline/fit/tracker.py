@@ -88,10 +88,8 @@ class Tracker:
     def __init__(self, config: FitConfig, grid: VoxelGridSpec, cameras: Any = None) -> None:
         self.config = config
         self.grid = grid
-        self._cams: np.ndarray | None = None
-        if cameras is not None:
-            cams = [getattr(c, "centre", c) for c in cameras]
-            self._cams = np.asarray(cams, dtype=np.float64).reshape(-1, 3) if len(cams) else None
+        cams = None if cameras is None else np.asarray([getattr(c, "centre", c) for c in cameras], np.float64)
+        self._cams = cams.reshape(-1, 3) if cams is not None and cams.size else None  # (K, 3) centres
         self.model: BodyModel | None = None
         self._state: _State | None = None
         self._bad = 0
@@ -518,19 +516,18 @@ class Tracker:
                     joints[[J["left_shoulder"], J["right_shoulder"]]] += moved
         release = self.config.jump_release_support
         check = pts is not None and len(pts) > 0 and release > 0
+        count = held_frames if held_frames is not None else np.zeros(NJ, np.int64)  # frames held in a row
         hold_s = self.config.jump_hold_s if held_frames is not None else 0.0
         most = max(1, int(round(hold_s / dt))) if hold_s > 0 else 0  # frames a jump may be held back
         for name, (r, mname, e) in LIMBS.items():
             L1, L2, R1, R2 = self.model.limb(name)
             for (parent, child), radius, length in (((J[r], J[mname]), R1, L1), ((J[mname], J[e]), R2, L2)):
+                was, count[child] = count[child], 0  # back to 0 unless held again below
                 rel, prel = joints[child] - joints[parent], prev[child] - prev[parent]
                 if np.linalg.norm(rel - prel) <= lim:
-                    if most:
-                        held_frames[child] = 0
                     continue
-                if most and held_frames[child] >= most:
-                    held_frames[child] = 0  # held back for long enough: what the fit keeps finding is taken
-                    continue
+                if most and was >= most:
+                    continue  # held back for long enough: what the fit keeps finding is taken
                 held = joints[parent] + unit(prel) * np.linalg.norm(rel)
                 if check:
                     # the far half of the held segment (the near half always meets the joint's voxels)
@@ -538,10 +535,7 @@ class Tracker:
                     half = 0.5 * (joints[parent] + held)
                     near = lb.segment_dist2(pts, half, held) <= (1.8 * radius) ** 2
                     if np.count_nonzero(near) < release * expected:
-                        if most:
-                            held_frames[child] = 0
                         continue  # the held segment is in empty space: take the jump
                 joints[child] = held
                 conf[child] *= 0.5
-                if most:
-                    held_frames[child] += 1
+                count[child] = was + 1
