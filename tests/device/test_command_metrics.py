@@ -61,3 +61,78 @@ def test_summarise_gives_the_conventions_keys():
     assert out["pose_agreement"] == 1.0
     assert (c["precision"], c["recall"], c["false_per_min"]) == (0.5, 1.0, pytest.approx(1.0))
     assert c["latency_s_median"] == pytest.approx(9 / 25)
+
+
+def _t_pose() -> "np.ndarray":
+    import numpy as np
+
+    from bodypad.models.skeleton import JOINT_INDEX as J
+
+    p = np.zeros((15, 3))
+    p[J["pelvis"]], p[J["neck"]], p[J["head"]] = (0, 0, 1.0), (0, 0, 1.55), (0, 0, 1.75)
+    for name, y in (("left", 1.0), ("right", -1.0)):  # facing +x: the player's left is +y
+        p[J[f"{name}_shoulder"]] = (0, 0.18 * y, 1.5)
+        p[J[f"{name}_elbow"]] = (0, 0.48 * y, 1.5)
+        p[J[f"{name}_hand"]] = (0, 0.73 * y, 1.5)
+        p[J[f"{name}_hip"]] = (0, 0.1 * y, 1.0)
+        p[J[f"{name}_knee"]] = (0, 0.1 * y, 0.55)
+        p[J[f"{name}_foot"]] = (0, 0.1 * y, 0.1)
+    return p
+
+
+def test_pose_angle_errors_are_the_fitted_angles_minus_the_true_ones():
+    import numpy as np
+
+    from bodypad.harness.command_metrics import POSE_ANGLE_KEYS, pose_angle_errors
+    from bodypad.models.skeleton import JOINT_INDEX as J
+
+    true = _t_pose()
+    fitted = true.copy()
+    a = np.radians(10.0)  # the left arm raised 10 degrees about its shoulder, in the body's coronal plane
+    sh = true[J["left_shoulder"]]
+    for k in ("left_elbow", "left_hand"):
+        d = true[J[k]] - sh
+        fitted[J[k]] = sh + np.array([0.0, d[1] * np.cos(a), d[1] * np.sin(a)])
+
+    class T:
+        def __init__(self, j, i):
+            self.joints, self.t, self.pose, self.player_present = j, i / 25.0, None, True
+
+    class R:
+        truths = [T(true, i) for i in range(4)]
+        joints = [fitted, fitted, None, true]     # frame 2 not tracked, frame 3 exact
+        tracked = [True, True, False, True]
+
+    out = pose_angle_errors([R()], [[True, True, True, False]])  # frame 3 not counted
+    assert out["frames"] == 2
+    assert out["left_arm_elev"]["bias"] == pytest.approx(10.0) and out["left_arm_elev_world"]["mae"] == pytest.approx(10.0)
+    for k in POSE_ANGLE_KEYS:
+        if not k.startswith("left_arm_elev"):
+            assert out[k]["mae"] == pytest.approx(0.0, abs=1e-9), k
+    # summarise reports them for records that carry fitted joints, and not for pose-only records
+    R.poses, R.events, R.fps = [None] * 4, [[]] * 4, 25.0
+    assert summarise([R()], [[True, True, True, False]])["pose_angles_deg"]["frames"] == 2
+
+
+def test_an_arm_hanging_down_has_no_azimuth_error():
+    import numpy as np
+
+    from bodypad.harness.command_metrics import pose_angle_errors
+    from bodypad.models.skeleton import JOINT_INDEX as J
+
+    true = _t_pose()
+    for name, y in (("left", 1.0), ("right", -1.0)):
+        true[J[f"{name}_elbow"]] = (0, 0.18 * y, 1.2)
+        true[J[f"{name}_hand"]] = (0, 0.18 * y, 0.95)
+    fitted = true.copy()
+    fitted[J["left_hand"]] = (0.02, 0.18, 0.95)  # a small swing forward turns the azimuth by 90 degrees
+
+    class T:
+        joints = true
+
+    class R:
+        truths, joints, tracked = [T()], [fitted], [True]
+
+    out = pose_angle_errors([R()], [[True]])
+    assert "left_arm_azimuth" not in out and "right_arm_azimuth" not in out
+    assert out["left_arm_elev_world"]["mae"] < 5.0

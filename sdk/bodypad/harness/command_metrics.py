@@ -10,12 +10,18 @@
   command matches a true one of the same name when it fires in
   ``[onset, onset + hold + 0.5 s]``; unmatched fired = false, unmatched
   true = missed; ``latency_s_median`` = fired − onset over matches;
-  ``false_per_min`` per minute of counted frames.
+  ``false_per_min`` per minute of counted frames;
+- ``pose_angles_deg`` (beyond CONVENTIONS §6): the fitted skeleton's body-relative angles
+  (:func:`bodypad.pipeline.interpret.pose_angles`, the ones the pose is read from) minus the true
+  skeleton's, per angle over counted, tracked frames: ``bias`` (median signed error), ``mae`` (median
+  absolute error) and ``p90`` (90th percentile of the absolute error), degrees. A true command whose
+  pattern holds only a few degrees past a threshold cannot be reproduced by a fit whose angles are off
+  by more than that (docs/fitting.md, *Whole BVH files*).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import astuple, dataclass, fields
 from typing import Any, Iterable, Sequence
 
 import numpy as np
@@ -27,11 +33,25 @@ from bodypad.pipeline.grammars import EPS_S, Observation, PatternGrammar, paper_
 
 __all__ = [
     "TrueCommand", "pose_agreement", "true_commands", "fired_commands", "match_commands",
-    "true_poses_of", "sequence_counts", "summarise", "MATCH_SLACK_S",
+    "true_poses_of", "sequence_counts", "summarise", "MATCH_SLACK_S", "POSE_ANGLE_KEYS", "pose_angle_errors",
 ]
 
 MATCH_SLACK_S = 0.5
 """A fired command may come up to hold + this after its true onset (CONVENTIONS §6)."""
+
+
+def _angle_keys() -> tuple[str, ...]:
+    from bodypad.pipeline.interpret import PoseAngles
+
+    return tuple(f.name for f in fields(PoseAngles) if not f.name.endswith("_lift"))  # the lifts are metres
+
+
+POSE_ANGLE_KEYS: tuple[str, ...] = _angle_keys()
+"""The angles ``pose_angles_deg`` reports, in :class:`bodypad.pipeline.interpret.PoseAngles` order."""
+
+AZIMUTH_MAX_ELEVATION_DEG = 60.0
+"""An arm's azimuth is compared only where the true arm is within this of horizontal (against gravity):
+an arm hanging straight down has no horizontal direction to speak of."""
 
 
 @dataclass(frozen=True)
@@ -136,9 +156,47 @@ def _rates(c: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def pose_angle_errors(records: Sequence[Any], counted: Sequence[Sequence[bool]]) -> dict[str, Any]:
+    """``{"frames": n, angle: {"bias", "mae", "p90"}, …}``: fitted minus true pose angles, degrees (module doc).
+
+    Frames count when counted, tracked and both skeletons give angles; an arm's azimuth only where the true
+    arm is within :data:`AZIMUTH_MAX_ELEVATION_DEG` of horizontal. An angle with no frame is left out.
+    """
+    from bodypad.pipeline.interpret import pose_angles
+
+    diffs: list[tuple[float, ...]] = []
+    trues: list[tuple[float, ...]] = []
+    for rec, cnt in zip(records, counted):
+        for i, c in enumerate(cnt):
+            if not c or not rec.tracked[i] or rec.joints[i] is None:
+                continue
+            a, b = pose_angles(rec.joints[i]), pose_angles(np.asarray(rec.truths[i].joints, dtype=float))
+            if a is None or b is None:
+                continue
+            fa, fb = astuple(a), astuple(b)
+            keep = [k for k, f in enumerate(fields(a)) if f.name in POSE_ANGLE_KEYS]
+            diffs.append(tuple(fa[k] - fb[k] for k in keep))
+            trues.append(tuple(fb[k] for k in keep))
+    out: dict[str, Any] = {"frames": len(diffs)}
+    if not diffs:
+        return out
+    d, t = np.array(diffs), np.array(trues)
+    for k, name in enumerate(POSE_ANGLE_KEYS):
+        m = np.ones(len(d), bool)
+        if name.endswith("_arm_azimuth"):
+            m = np.abs(t[:, POSE_ANGLE_KEYS.index(name.replace("_azimuth", "_elev_world"))]) <= AZIMUTH_MAX_ELEVATION_DEG
+        if not m.any():
+            continue
+        x = d[m, k]
+        out[name] = {"bias": float(np.median(x)), "mae": float(np.median(np.abs(x))),
+                     "p90": float(np.percentile(np.abs(x), 90)), "frames": int(m.sum())}
+    return out
+
+
 def summarise(records: Sequence[Any], counted: Sequence[Sequence[bool]], *, grammar: GrammarSpec | None = None,
               config: InterpretConfig | None = None) -> dict[str, Any]:
-    """``{"pose_agreement": frac, "commands": {...}}`` over eval records (``bodypad.harness.eval.SequenceRecord``).
+    """``{"pose_agreement": frac, "commands": {...}, "pose_angles_deg": {...}}`` over eval records
+    (``bodypad.harness.eval.SequenceRecord``; ``pose_angles_deg`` only when they carry fitted joints).
 
     ``counted[r][i]``: frame i of record r is counted (player wholly in the volume).
     """
@@ -148,7 +206,10 @@ def summarise(records: Sequence[Any], counted: Sequence[Sequence[bool]], *, gram
         s = sequence_counts(r, c, grammar=grammar, config=config)
         for k in tot:
             tot[k] = tot[k] + s[k]
-    return {
+    out = {
         "pose_agreement": tot["agree"] / tot["labelled"] if tot["labelled"] else 0.0,
         "commands": _rates(tot),
     }
+    if all(hasattr(r, "joints") and hasattr(r, "tracked") for r in records):
+        out["pose_angles_deg"] = pose_angle_errors(records, counted)
+    return out
