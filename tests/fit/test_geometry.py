@@ -326,3 +326,47 @@ def test_a_retry_that_goes_elsewhere_needs_more_support_the_further_it_goes() ->
     assert takes_retry(516, 600, 0.9, margin=0.05)               # clearly better: a lagging fit catches up
     assert takes_retry(516, 517, 0.0, margin=0.05)               # a refinement in place: kept as before
     assert not takes_retry(516, 516, 0.0, margin=0.05)
+
+
+def _leg_section(y_centre: float, r: float, *, inner_to: float | None = None, outer_to: float | None = None) -> np.ndarray:
+    """Voxel centres (20 mm) of a vertical limb of radius ``r`` at lateral y = ``y_centre`` (z 0.4-0.7 m), with
+    phantom volume 1.2 r deep filling in towards y = ``inner_to`` (the hull between the legs) or out to
+    ``outer_to`` (loose clothes)."""
+    g = np.arange(-0.4, 0.4, 0.02) + 0.01
+    x, y, z = np.meshgrid(g, g, np.arange(0.4, 0.7, 0.02) + 0.01, indexing="ij")
+    p = np.stack([x.ravel(), y.ravel(), z.ravel()], axis=1)
+    body = np.hypot(p[:, 0], p[:, 1] - y_centre) <= r
+    if inner_to is not None:
+        body |= (np.abs(p[:, 0]) <= 0.6 * r) & (p[:, 1] >= inner_to) & (p[:, 1] <= y_centre)
+    if outer_to is not None:
+        body |= (np.abs(p[:, 0]) <= 0.6 * r) & (p[:, 1] >= y_centre) & (p[:, 1] <= outer_to)
+    return p[body]
+
+
+@pytest.mark.parametrize("true_y", [0.100, 0.105, 0.110, 0.115])  # the limb's axis at four places within a voxel
+def test_the_outer_edge_takes_a_knee_out_of_the_phantom_between_the_legs(true_y: float) -> None:
+    from bodypad.pipeline.fit.limbs import outer_edge_shift
+
+    r, out = 0.056, np.array([0.0, 1.0, 0.0])
+    pts = _leg_section(true_y, r, inner_to=0.0)        # the hull fills the gap between the legs
+    knee = np.array([0.0, true_y, 0.55])
+    knee[1] = centroid(pts, in_sphere(pts, knee, 2 * r))[0][1]  # where a sphere's centroid puts it
+    assert true_y - knee[1] >= 0.014                    # pulled inwards
+    moved = knee[1] + outer_edge_shift(pts, knee, out, r, pad=0.01)
+    assert abs(moved - true_y) <= 0.012                 # back to within about half a voxel of the limb's axis
+    # a clean limb stays where it is (to about half a voxel), the other side's limb likewise by its own outward
+    clean = _leg_section(true_y, r)
+    at = np.array([0.0, true_y, 0.55])
+    assert abs(outer_edge_shift(clean, at, out, r, pad=0.01)) <= 0.012
+    flip = np.array([1.0, -1.0, 1.0])
+    assert outer_edge_shift(clean * flip, at * flip, -out, r, pad=0.01) == pytest.approx(
+        outer_edge_shift(clean, at, out, r, pad=0.01))
+
+
+def test_the_outer_edge_shift_is_bounded_and_needs_voxels() -> None:
+    from bodypad.pipeline.fit.limbs import outer_edge_shift
+
+    r, out = 0.056, np.array([0.0, 1.0, 0.0])
+    baggy = _leg_section(0.10, r, outer_to=0.60)        # loose clothes far outside: out by the upper limit at most
+    assert 0.02 < outer_edge_shift(baggy, np.array([0.0, 0.10, 0.55]), out, r, pad=0.01) <= 0.05
+    assert outer_edge_shift(baggy[:4], baggy[0], out, r, pad=0.01) == 0.0

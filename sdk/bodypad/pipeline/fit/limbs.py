@@ -13,7 +13,7 @@ import numpy as np
 from bodypad.pipeline.fit.geometry import (axis_coords, centroid, in_sphere, kmeans2, offsets, project_onto_plane,
                                             sq_dist, sq_norms, take_rows, unit)
 
-__all__ = ["segment_dist2", "assign_to_limbs", "init_shoulder", "kmeans_roots", "validate_roots",
+__all__ = ["segment_dist2", "assign_to_limbs", "init_shoulder", "kmeans_roots", "validate_roots", "outer_edge_shift",
            "LimbFit", "fit_limb", "two_bone", "extremity", "takes_retry"]
 
 
@@ -358,6 +358,28 @@ def extremity(pts: np.ndarray, origin: np.ndarray, direction: np.ndarray, *, rad
     if int(m.sum()) < min_voxels:
         return None
     return float(np.percentile(s[m], 98))
+
+
+def outer_edge_shift(pts: np.ndarray, joint: np.ndarray, outward: np.ndarray, radius: float, *, pad: float,
+                     reach: float = 2.0, percentile: float = 95.0, limits: tuple[float, float] = (-0.02, 0.05)) -> float:
+    """How far to move a limb joint along ``outward`` so that the limb's outer surface is ``radius`` from it (metres).
+
+    Beyond the paper. A 4-camera hull fills the space between the legs, and between an arm and the torso,
+    with phantom volume (the cameras' rays cannot see into it), so every centroid the sphere steps take is
+    pulled inwards: knees 24-31 mm, hands 9-11 mm on the man's session (docs/fitting.md, *The limbs'
+    outer edge*). The outer side of the limb is real surface. ``pts`` (N, 3): the limb's voxel centres;
+    ``outward`` (3,) unit vector away from the body (the lateral axis, signed for the side); ``radius`` the
+    joint's girth radius; ``pad`` how far past the voxel centres the surface lies (half a voxel). The
+    ``percentile`` of the voxels' outward coordinates within ``reach`` × ``radius`` of the joint is the
+    edge (a stray voxel does not count); the result is clipped to ``limits`` (a hull that is wider than
+    the body on the outside too, e.g. loose clothes or a polygon's corner, moves the joint out by at most
+    the upper limit), 0 with fewer than 5 voxels.
+    """
+    m = in_sphere(pts, joint, reach * radius)
+    if int(m.sum()) < 5:
+        return 0.0
+    u = (take_rows(pts, m) - joint) @ outward
+    return float(np.clip(np.percentile(u, percentile) + pad - radius, limits[0], limits[1]))
 
 
 def _seg_mask(pts: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:

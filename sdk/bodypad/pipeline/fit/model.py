@@ -69,6 +69,15 @@ _COMMON = {"shoulder_half": 0.105, "shoulder_drop": 0.035, "hip_half": 0.052, "h
            "ankle": 0.039, "half_width": 0.11, "half_depth": 0.07}
 
 
+JOINT_GIRTH = {"elbow": 0.023, "hand": 0.017, "knee": 0.032, "foot": 0.020}
+"""Radius of the limb at its middle and end joints (elbow, wrist; knee, ankle), fractions of the stature.
+
+Anthropometric: a 1.75 m man's elbow, wrist, knee and ankle circumferences of about 25, 19, 35 and 22 cm.
+They are also, within 0.001 of the stature, the synthetic subjects' own unclothed girths at these joints
+(``bodypad.synthetic.actor``): clothes and the subjects' ``girth`` factor are what the fitter does not know.
+Used by the limbs' outer-edge placement (:func:`bodypad.pipeline.fit.limbs.outer_edge_shift`)."""
+
+
 @dataclass
 class BodyModel:
     """Current dimensions of the tracked player, metres.

@@ -22,7 +22,7 @@ from bodypad.pipeline.fit import limbs as lb
 from bodypad.pipeline.fit import torso as ts
 from bodypad.pipeline.fit.geometry import Nearby, cross3, in_sphere, offsets, unit
 from bodypad.pipeline.fit.init import facing_from_arms, facing_from_feet, initial_guess
-from bodypad.pipeline.fit.model import LIMBS, PART_INDEX, BodyModel, J
+from bodypad.pipeline.fit.model import JOINT_GIRTH, LIMBS, PART_INDEX, BodyModel, J
 from bodypad.pipeline.types import FitResult, Hull
 
 __all__ = ["Tracker"]
@@ -424,8 +424,20 @@ class Tracker:
                     if lb.takes_retry(support, int(fit2.upper_mask.sum() + fit2.lower_mask.sum()), moved,
                                       margin=cfg.limb_reach_retry_margin):
                         fit = fit2
-            joints[J[mname]] = fit.mid
-            joints[J[e]] = fit.end
+            mid_j, end_j = fit.mid, fit.end
+            if cfg.limb_outer_edge and len(limb_pts):
+                # beyond the paper: the joints from the limb's outer edge (limbs.outer_edge_shift), each joint by
+                # its own shift, lengths held; the tracked directions below stay those of the sphere steps
+                side = lat if name.startswith("left") else -lat
+                pad = 0.5 * self.grid.voxel_m
+                s_mid = lb.outer_edge_shift(limb_pts, mid_j, side, JOINT_GIRTH[mname.split("_")[1]] * md.stature,
+                                            pad=pad)
+                s_end = lb.outer_edge_shift(limb_pts, end_j, side, JOINT_GIRTH[e.split("_")[1]] * md.stature,
+                                            pad=pad)
+                mid_j = root + unit(mid_j + side * s_mid - root) * L1
+                end_j = mid_j + unit(end_j + side * s_end - mid_j) * L2
+            joints[J[mname]] = mid_j
+            joints[J[e]] = end_j
             exp1 = np.pi * R1 * R1 * 2 * R1 / self.grid.voxel_m ** 3 / self._stride
             exp2 = np.pi * R2 * R2 * 2 * R2 / self.grid.voxel_m ** 3 / self._stride
             conf[J[mname]] = min(1.0, fit.n_mid / max(exp1, 1.0))
