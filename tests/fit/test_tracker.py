@@ -213,3 +213,19 @@ def test_a_fit_with_its_pelvis_below_the_floor_fails_validation() -> None:
     tr._state.floor_z = 2.0  # as if the fitted pelvis had gone under the floor
     states = [tr.update(occupancy(j), (4 + i) * DT).tracked for i, j in enumerate(frames[4:])]
     assert not all(states), states
+
+
+def test_the_outer_edge_leaves_arms_held_out_sideways_and_brings_hanging_ones_out() -> None:
+    # an arm along the lateral axis has no outer side to move along: its joints are those of the sphere steps
+    tpose = [skeleton(**_arms(1.0))] * 6
+    _, on = _run(tpose)
+    _, off = _run(tpose, Tracker(FitConfig(limb_outer_edge=False), GRID))
+    arms = [J[n] for n in ("left_elbow", "left_hand", "right_elbow", "right_hand")]
+    for (a, _), (b, _) in zip(on, off):
+        assert np.allclose(a.joints[arms], b.joints[arms], atol=1e-3)
+    # the capsule body has no phantom volume (its voxels are the body's own): hanging arms' hands stay within a
+    # centimetre (the estimator's own bias, about 4 mm here; the hull's phantom pulls them 1-4 cm in without it)
+    down = [skeleton(**_arms(0.05))] * 6
+    _, on = _run(down)
+    hands = [J["left_hand"], J["right_hand"]]
+    assert max(np.linalg.norm(r.joints[hands] - j[hands], axis=1).max() for r, j in on[1:]) < 0.01

@@ -426,16 +426,23 @@ class Tracker:
                         fit = fit2
             mid_j, end_j = fit.mid, fit.end
             if cfg.limb_outer_edge and len(limb_pts):
-                # beyond the paper: the joints from the limb's outer edge (limbs.outer_edge_shift), each joint by
-                # its own shift, lengths held; the tracked directions below stay those of the sphere steps
+                # beyond the paper: the joints from the limb's outer edge (limbs.outer_edge_shift), each along the
+                # body's outward lateral made perpendicular to its bone (the upper bone for the middle joint, the
+                # lower for the end; a bone within 30 degrees of the lateral, an arm held out sideways, is left as
+                # it is), lengths held; the tracked directions below stay those of the sphere steps
                 side = lat if name.startswith("left") else -lat
                 pad = 0.5 * self.grid.voxel_m
-                s_mid = lb.outer_edge_shift(limb_pts, mid_j, side, JOINT_GIRTH[mname.split("_")[1]] * md.stature,
-                                            pad=pad)
-                s_end = lb.outer_edge_shift(limb_pts, end_j, side, JOINT_GIRTH[e.split("_")[1]] * md.stature,
-                                            pad=pad)
-                mid_j = root + unit(mid_j + side * s_mid - root) * L1
-                end_j = mid_j + unit(end_j + side * s_end - mid_j) * L2
+                mids, ends = (mid_j, unit(mid_j - root), mname), (end_j, unit(end_j - mid_j), e)
+                shifted = []
+                for joint, bone, jname in (mids, ends):
+                    out = side - bone * float(side @ bone)
+                    if float(np.linalg.norm(out)) > 0.5:
+                        out = unit(out)
+                        joint = joint + out * lb.outer_edge_shift(limb_pts, joint, out,
+                                                                  JOINT_GIRTH[jname.split("_")[1]] * md.stature, pad=pad)
+                    shifted.append(joint)
+                mid_j = root + unit(shifted[0] - root) * L1
+                end_j = mid_j + unit(shifted[1] - mid_j) * L2
             joints[J[mname]] = mid_j
             joints[J[e]] = end_j
             exp1 = np.pi * R1 * R1 * 2 * R1 / self.grid.voxel_m ** 3 / self._stride
