@@ -16,7 +16,7 @@
   skeleton's, per angle over counted, tracked frames: ``bias`` (median signed error), ``mae`` (median
   absolute error) and ``p90`` (90th percentile of the absolute error), degrees. A true command whose
   pattern holds only a few degrees past a threshold cannot be reproduced by a fit whose angles are off
-  by more than that (docs/fitting.md, *Whole BVH files*).
+  by more than that (docs/fitting.md, *Changes of 2026-12-22*).
 """
 
 from __future__ import annotations
@@ -40,13 +40,14 @@ MATCH_SLACK_S = 0.5
 """A fired command may come up to hold + this after its true onset (CONVENTIONS §6)."""
 
 
-def _angle_keys() -> tuple[str, ...]:
+def _angle_fields() -> list[tuple[int, str]]:
     from bodypad.pipeline.interpret import PoseAngles
 
-    return tuple(f.name for f in fields(PoseAngles) if not f.name.endswith("_lift"))  # the lifts are metres
+    return [(k, f.name) for k, f in enumerate(fields(PoseAngles)) if not f.name.endswith("_lift")]  # lifts: metres
 
 
-POSE_ANGLE_KEYS: tuple[str, ...] = _angle_keys()
+_ANGLE_FIELDS = _angle_fields()  # (position in PoseAngles, name) of the angles reported
+POSE_ANGLE_KEYS: tuple[str, ...] = tuple(name for _, name in _ANGLE_FIELDS)
 """The angles ``pose_angles_deg`` reports, in :class:`bodypad.pipeline.interpret.PoseAngles` order."""
 
 AZIMUTH_MAX_ELEVATION_DEG = 60.0
@@ -157,7 +158,7 @@ def _rates(c: dict[str, Any]) -> dict[str, Any]:
 
 
 def pose_angle_errors(records: Sequence[Any], counted: Sequence[Sequence[bool]]) -> dict[str, Any]:
-    """``{"frames": n, angle: {"bias", "mae", "p90"}, …}``: fitted minus true pose angles, degrees (module doc).
+    """``{"frames": n, angle: {"bias", "mae", "p90", "frames"}, …}``: fitted minus true pose angles, degrees (module doc).
 
     Frames count when counted, tracked and both skeletons give angles; an arm's azimuth only where the true
     arm is within :data:`AZIMUTH_MAX_ELEVATION_DEG` of horizontal. An angle with no frame is left out.
@@ -174,9 +175,8 @@ def pose_angle_errors(records: Sequence[Any], counted: Sequence[Sequence[bool]])
             if a is None or b is None:
                 continue
             fa, fb = astuple(a), astuple(b)
-            keep = [k for k, f in enumerate(fields(a)) if f.name in POSE_ANGLE_KEYS]
-            diffs.append(tuple(fa[k] - fb[k] for k in keep))
-            trues.append(tuple(fb[k] for k in keep))
+            diffs.append(tuple(fa[k] - fb[k] for k, _ in _ANGLE_FIELDS))
+            trues.append(tuple(fb[k] for k, _ in _ANGLE_FIELDS))
     out: dict[str, Any] = {"frames": len(diffs)}
     if not diffs:
         return out

@@ -366,9 +366,10 @@ def outer_edge_shift(pts: np.ndarray, joint: np.ndarray, outward: np.ndarray, ra
 
     Beyond the paper. A 4-camera hull fills the space between the legs, and between an arm and the torso,
     with phantom volume (the cameras' rays cannot see into it), so every centroid the sphere steps take is
-    pulled inwards: knees 24-31 mm, hands 9-11 mm on the man's session (docs/fitting.md, *The limbs'
-    outer edge*). The outer side of the limb is real surface. ``pts`` (N, 3): the limb's voxel centres;
-    ``outward`` (3,) unit vector away from the body (the lateral axis, signed for the side); ``radius`` the
+    pulled inwards: knees 24-31 mm, hands 9-11 mm on the man's session (docs/fitting.md, *Changes of
+    2026-12-22*). The outer side of the limb is real surface. ``pts`` (N, 3): the limb's voxel centres;
+    ``outward`` (3,) unit vector away from the body (the tracker: the lateral axis signed for the side and
+    made perpendicular to the joint's bone); ``radius`` the
     joint's girth radius; ``pad`` how far past the voxel centres the surface lies (half a voxel). The
     ``percentile`` of the voxels' outward coordinates within ``reach`` × ``radius`` of the joint is the
     edge (a stray voxel does not count); the result is clipped to ``limits`` (a hull that is wider than

@@ -432,9 +432,8 @@ class Tracker:
                 # it is), lengths held; the tracked directions below stay those of the sphere steps
                 side = lat if name.startswith("left") else -lat
                 pad = 0.5 * self.grid.voxel_m
-                mids, ends = (mid_j, unit(mid_j - root), mname), (end_j, unit(end_j - mid_j), e)
                 shifted = []
-                for joint, bone, jname in (mids, ends):
+                for joint, bone, jname in ((mid_j, unit(mid_j - root), mname), (end_j, unit(end_j - mid_j), e)):
                     out = side - bone * float(side @ bone)
                     if float(np.linalg.norm(out)) > 0.5:
                         out = unit(out)
