@@ -75,11 +75,16 @@ def test_carve_full(benchmark, moving_sequence, voxel_m):
     carver = Carver(w.cameras, _grid(w, voxel_m))
     carver.carve(masks[0])
     frames = _cycle(masks[1:])
-    hull = benchmark.pedantic(lambda: carver.carve(next(frames)), **ROUNDS)
+    carved = []  # the masks of each round: how many rounds run depends on the mode (one, under xdist)
+
+    def one():
+        carved.append(next(frames))
+        return carver.carve(carved[-1])
+
+    hull = benchmark.pedantic(one, **ROUNDS)
     assert carver.stats.last_path == "full" and len(hull) > 1000
     if voxel_m == 0.02:
-        last = masks[1:][(ROUNDS["rounds"] + ROUNDS["warmup_rounds"] - 1) % len(masks[1:])]
-        ijk, _ = brute_force_hull(w.cameras, _grid(w, voxel_m), last)  # the reference rule, no tables
+        ijk, _ = brute_force_hull(w.cameras, _grid(w, voxel_m), carved[-1])  # the reference rule, no tables
         assert {tuple(v) for v in hull.indices} == {tuple(v) for v in ijk}
 
 
