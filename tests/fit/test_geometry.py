@@ -370,3 +370,18 @@ def test_the_outer_edge_shift_is_bounded_and_needs_voxels() -> None:
     baggy = _leg_section(0.10, r, outer_to=0.60)        # loose clothes far outside: out by the upper limit at most
     assert 0.02 < outer_edge_shift(baggy, np.array([0.0, 0.10, 0.55]), out, r, pad=0.01) <= 0.05
     assert outer_edge_shift(baggy[:4], baggy[0], out, r, pad=0.01) == 0.0
+
+
+@pytest.mark.parametrize("r", [0.04, 0.056, 0.08])  # a bare elbow, a knee, a loose sleeve
+@pytest.mark.parametrize("true_y", [0.100, 0.110])
+def test_the_cross_section_radius_measures_a_limb_wider_than_its_prior(r: float, true_y: float) -> None:
+    from bodypad.pipeline.fit.limbs import cross_section_radius
+
+    pts, prior = _leg_section(true_y, r), 0.04  # the stature's guess: a bare elbow
+    joint, bone, out = np.array([0.0, true_y, 0.55]), np.array([0.0, 0.0, 1.0]), np.array([0.0, 1.0, 0.0])
+    got = cross_section_radius(pts, joint, bone, out, prior, pad=0.01)
+    assert got is not None and abs(got - r) <= 0.012    # within about half a voxel, however wide the limb
+    # a voxel beyond the joint (a palm, a bent forearm), far along the bone or far off it does not count
+    far = np.vstack([pts, [[0.0, true_y + 0.09, 0.575], [0.0, true_y, 0.9], [0.0, true_y + 0.5, 0.55]]])
+    assert cross_section_radius(far, joint, bone, out, prior, pad=0.01) == pytest.approx(got)
+    assert cross_section_radius(pts[:5], joint, bone, out, prior, pad=0.01) is None  # too few voxels

@@ -229,3 +229,22 @@ def test_the_outer_edge_leaves_arms_held_out_sideways_and_brings_hanging_ones_ou
     _, on = _run(down)
     hands = [J["left_hand"], J["right_hand"]]
     assert max(np.linalg.norm(r.joints[hands] - j[hands], axis=1).max() for r, j in on[1:]) < 0.01
+
+
+def test_loose_sleeves_are_measured_so_that_hanging_arms_stay_on_the_body() -> None:
+    # clothes 3 cm thick over the capsules: arms held clear of the body (45° out) teach the fitter how wide
+    # the limbs are; hanging again, the outer edge then puts the hands on the arms' axes, not 3 cm out
+    out = [skeleton(**_arms(0.5))] * 24
+    down = [skeleton(**_arms(0.5 - 0.45 * k / 8)) for k in range(1, 9)] + [skeleton(**_arms(0.05))] * 6
+    hands = [J["left_hand"], J["right_hand"]]
+    err = {}
+    for learn in (True, False):
+        tr = Tracker(FitConfig(limb_girth_from_data=learn), GRID)
+        res = [tr.update(occupancy(j, inflate=0.03), i * DT) for i, j in enumerate(out + down)]
+        assert all(r.tracked for r in res)
+        # sideways (the body's lateral axis is x here); the hands' vertical offset is the capsules' end, either way
+        err[learn] = max(float(np.abs(r.joints[hands, 0] - j[hands, 0]).max()) for r, j in zip(res[-4:], down[-4:]))
+        if learn:
+            prior = tr.model.girth["elbow"]
+            assert prior.learnt and prior.value > 0.023 * tr.model.stature + 0.02  # wider than the table by the clothes
+    assert err[True] < 0.01 and err[False] > 0.02

@@ -14,7 +14,7 @@ from bodypad.pipeline.fit.geometry import (axis_coords, centroid, in_sphere, kme
                                             sq_dist, sq_norms, take_rows, unit)
 
 __all__ = ["segment_dist2", "assign_to_limbs", "init_shoulder", "kmeans_roots", "validate_roots", "outer_edge_shift",
-           "LimbFit", "fit_limb", "two_bone", "extremity", "takes_retry"]
+           "cross_section_radius", "LimbFit", "fit_limb", "two_bone", "extremity", "takes_retry"]
 
 
 def segment_dist2(pts: np.ndarray, a: np.ndarray, b: np.ndarray, *, from_a: list | None = None) -> np.ndarray:
@@ -381,6 +381,35 @@ def outer_edge_shift(pts: np.ndarray, joint: np.ndarray, outward: np.ndarray, ra
         return 0.0
     u = (take_rows(pts, m) - joint) @ outward
     return float(np.clip(np.percentile(u, percentile) + pad - radius, limits[0], limits[1]))
+
+
+def cross_section_radius(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, outward: np.ndarray, prior: float,
+                         *, pad: float, along: tuple[float, float] = (-1.5, 0.0), percentile: float = 95.0,
+                         min_voxels: int = 8) -> float | None:
+    """Half the width of a limb across its bone at ``joint``, along ``outward`` (metres); None with too few voxels.
+
+    Beyond the paper (the radius :func:`outer_edge_shift` needs, measured). ``pts`` (N, 3): the limb's voxel
+    centres; ``bone`` (3,) unit direction of the bone that ends at the joint (from the shoulder or hip to the
+    elbow or knee, from there to the hand or foot); ``outward`` (3,) unit, perpendicular to it; ``prior`` the
+    expected radius (from the stature), which sizes the slab: the voxels whose position along the bone, from
+    the joint, lies within ``along`` × ``prior`` — by default just before the joint, so that a bent forearm or
+    shank, the palm or the foot beyond it do not widen it — and within 2.5 ``prior`` of the bone's line. The
+    spread between the
+    ``100 - percentile`` and ``percentile`` points of their ``outward`` coordinates, halved, plus ``pad`` (the
+    surface lies half a voxel past the outermost centres). Only meaningful where both sides of the limb are
+    real surface — the caller measures joints clear of the torso and the other limbs. It measures the hull,
+    not the body: where the hull is wider than the limb (clothes, the 4 views' polygon around a round limb) it
+    is wider, as the outer edge the shift is measured from is.
+    """
+    d = offsets(pts, joint)
+    s = d @ bone
+    r2 = sq_norms(d) - s * s
+    m = (s >= along[0] * prior) & (s <= along[1] * prior) & (r2 <= (2.5 * prior) ** 2)
+    if int(m.sum()) < min_voxels:
+        return None
+    u = take_rows(d, m) @ outward
+    lo, hi = np.percentile(u, [100.0 - percentile, percentile])
+    return float(0.5 * (hi - lo) + pad)
 
 
 def _seg_mask(pts: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:

@@ -19,7 +19,7 @@ import numpy as np
 from bodypad.models.body import BodyDimensions
 from bodypad.models.skeleton import BONES, JOINT_INDEX
 
-__all__ = ["BodyModel", "PART_NAMES", "PART_INDEX", "LIMBS", "J", "RunningEstimate", "PROPORTIONS"]
+__all__ = ["BodyModel", "PART_NAMES", "PART_INDEX", "LIMBS", "J", "RunningEstimate", "PROPORTIONS", "JOINT_GIRTH"]
 
 PART_NAMES: tuple[str, ...] = tuple(BONES)
 """Voxel label names; label ``k`` is ``PART_NAMES[k]`` (head, torso, left_upper_arm, …)."""
@@ -101,6 +101,9 @@ class BodyModel:
     calf: RunningEstimate
     hand_length: float
     ankle_height: float
+    girth: dict[str, RunningEstimate] = field(default_factory=dict)
+    """Radius of the limb at each joint kind of :data:`JOINT_GIRTH` (elbow, hand, knee, foot), metres: starts at
+    its fraction of the stature, then measured from the voxels where the joint is clear of the body (the tracker)."""
 
     @classmethod
     def from_stature(cls, stature_m: float, *, learn_frames: int = 30,
@@ -119,6 +122,7 @@ class BodyModel:
             torso_length=est("torso"), shoulder_lateral=est("shoulder_half"), shoulder_drop=est("shoulder_drop"),
             hip_lateral=est("hip_half"), upper_arm=est("upper_arm"), forearm=est("forearm"),
             thigh=est("thigh"), calf=est("calf"), hand_length=f["hand"] * L, ankle_height=f["ankle"] * L,
+            girth={k: RunningEstimate(v * L, n) for k, v in JOINT_GIRTH.items()},
         )
 
     @property

@@ -437,8 +437,16 @@ class Tracker:
                     out = side - bone * float(side @ bone)
                     if float(np.linalg.norm(out)) > 0.5:
                         out = unit(out)
-                        joint = joint + out * lb.outer_edge_shift(limb_pts, joint, out,
-                                                                  JOINT_GIRTH[jname.split("_")[1]] * md.stature, pad=pad)
+                        kind = jname.split("_")[1]
+                        prior = JOINT_GIRTH[kind] * md.stature
+                        radius = prior
+                        if cfg.limb_girth_from_data:
+                            est = md.girth[kind]
+                            if not est.learnt and self._joint_clear(joint, k, chains, joints, axis_down, md.half_width.value, prior):
+                                r = lb.cross_section_radius(limb_pts, joint, bone, out, prior, pad=pad)
+                                est.add(None if r is None else float(np.clip(r, 0.8 * prior, 2.5 * prior)))
+                            radius = est.value
+                        joint = joint + out * lb.outer_edge_shift(limb_pts, joint, out, radius, pad=pad)
                     shifted.append(joint)
                 mid_j = root + unit(shifted[0] - root) * L1
                 end_j = mid_j + unit(shifted[1] - mid_j) * L2
@@ -453,6 +461,23 @@ class Tracker:
             labels[sel[fit.upper_mask]] = up_i
             labels[sel[fit.lower_mask]] = lo_i
             st.dirs[name] = dirs if fit is first else (unit(fit.mid - root), unit(fit.end - fit.mid))
+
+    def _joint_clear(self, joint: np.ndarray, limb: int, chains: list[np.ndarray], joints: np.ndarray,
+                     axis_down: np.ndarray, half_width: float, radius: float) -> bool:
+        """Whether a limb joint is clear of the body: both sides of its limb are real surface, not phantom volume.
+
+        More than two joint radii outside the torso (its axis from the neck, ``half_width`` wide) and the head
+        sphere, and more than four from every other limb's chain (``chains``: last frame's, moved with the neck).
+        """
+        md = self.model
+        neck = joints[J["neck"]]
+        pt = joint[None, :]
+        torso = float(np.sqrt(lb.segment_dist2(pt, neck, neck + axis_down * md.torso_length.value)[0]))
+        head = float(np.linalg.norm(joint - joints[J["head"]]))
+        if torso - half_width < 2 * radius or head - md.head_r < 2 * radius:
+            return False
+        return all(float(min(lb.segment_dist2(pt, c[0], c[1])[0], lb.segment_dist2(pt, c[1], c[2])[0])) > (4 * radius) ** 2
+                   for k, c in enumerate(chains) if k != limb)
 
     def _facing_vote(self, joints: np.ndarray, lat: np.ndarray, st: _State) -> bool:
         """Beyond the paper: tell front from back over time; True when the body was turned round.
