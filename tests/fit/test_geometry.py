@@ -385,3 +385,35 @@ def test_the_cross_section_radius_measures_a_limb_wider_than_its_prior(r: float,
     far = np.vstack([pts, [[0.0, true_y + 0.09, 0.575], [0.0, true_y, 0.9], [0.0, true_y + 0.5, 0.55]]])
     assert cross_section_radius(far, joint, bone, out, prior, pad=0.01) == pytest.approx(got)
     assert cross_section_radius(pts[:5], joint, bone, out, prior, pad=0.01) is None  # too few voxels
+
+
+def test_tangents_past_the_gate_are_kept_where_the_lines_turn_has_been_learnt() -> None:
+    """A broad, loosely clothed trunk: its 4-view hull's line is 13 degrees off, past the 10 degree gate, so the
+    line was used every frame (the broad man's lateral: 9 degrees off all session). Where the line's turn
+    from the tangents has been learnt (``tangent_centre_deg``), tangents that far off are kept within the
+    band around it; a turn the learnt one does not explain, or one past the outer limit, is refused."""
+    from bodypad.pipeline.fit.torso import measure_torso
+
+    cams2 = np.array([[1.84, 1.54], [-1.54, 1.84], [-1.2, -2.08], [2.08, -1.2]])
+    theta = np.radians(110.0)
+    true = np.array([np.cos(theta), np.sin(theta), 0.0])
+    sec = _hull_section(110.0, cams2, a=0.24, b=0.16, step=0.02)
+    length, neck = 0.55, np.array([0.0, 0.0, 1.4])
+    z = np.arange(neck[2] - 0.95 * length, neck[2] - 0.05 * length, 0.02)
+    pts = np.array([[x, y, zz] for zz in z for x, y in sec])
+    cams = np.column_stack([cams2, np.full(4, 1.2)])
+    off = lambda v: np.degrees(np.arccos(min(1.0, abs(float(v @ true)))))  # noqa: E731
+
+    def shape(centre, turn_max=20.0):
+        return measure_torso(pts, np.ones(len(pts), bool), neck, np.array([0.0, 0.0, -1.0]), length, gate_radius=0.3,
+                             bin_m=0.02, prev_lateral=true, cameras=cams, tangent_max_deg=10.0,
+                             tangent_centre_deg=centre, tangent_band_deg=4.0, tangent_turn_max_deg=turn_max)
+
+    plain = shape(None)
+    turn = plain.tangent_turn_deg
+    assert turn is not None and abs(turn) > 10.0     # reported, to learn from
+    assert off(plain.lateral) > 10.0                 # the gate refuses the tangents: the line's turn
+    assert off(shape(turn + 3.0).lateral) < 2.0      # a learnt turn within the band: the tangents
+    assert off(shape(turn + 6.0).lateral) > 10.0     # outside it: the line
+    assert off(shape(turn, turn_max=abs(turn) - 1).lateral) > 10.0  # past the outer limit: never
+    assert shape(turn, turn_max=abs(turn) - 1).tangent_turn_deg is None

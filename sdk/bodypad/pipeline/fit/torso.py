@@ -245,6 +245,9 @@ class TorsoShape:
     half_width: float | None
     half_depth: float | None
     elongation: float
+    tangent_turn_deg: float | None = None
+    """How far the tangents' direction is turned from the line's (signed, degrees, about the spine), where
+    there are tangents and it is within ``tangent_turn_max_deg``; else None."""
 
 
 def _projected(d: np.ndarray, axis_down: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -305,7 +308,8 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
                   coords: NeckCoords | None = None,
                   exclude: list[tuple[np.ndarray, np.ndarray, float]] | None = None,
                   cameras: np.ndarray | None = None, tangent_max_deg: float = 10.0,
-                  tangent_top: float = 0.1) -> TorsoShape:
+                  tangent_top: float = 0.1, tangent_centre_deg: float | None = None, tangent_band_deg: float = 4.0,
+                  tangent_turn_max_deg: float = 20.0) -> TorsoShape:
     """Torso orientation and size from projected slices (METHOD §5.3).
 
     The non-head voxels of the slab between the neck and mid-torso (``upper``
@@ -320,7 +324,9 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
     a, b and a radius, world) leaves the voxels near those segments out of the left-right fit (last
     frame's forearms); with ``cameras`` (K, 3) world centres, the left-right direction is the one of
     :func:`tangent_direction` on the slab's voxels from ``tangent_top`` of the length down, wherever it is
-    within ``tangent_max_deg`` of the line's.
+    within ``tangent_max_deg`` of the line's — or within ``tangent_band_deg`` of the line's turned by
+    ``tangent_centre_deg`` (the tracker: the line's learnt turn from the tangents, docs/fitting.md) — and
+    within ``tangent_turn_max_deg`` of the line's in any case.
     """
     c = neck_coords(pts, neck, axis_down) if coords is None else coords
     s, r2 = c.s, c.r2
@@ -340,26 +346,33 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
         lat = prev_lateral if prev_lateral is not None else np.array([1.0, 0.0, 0.0])
         return TorsoShape(lat, None, None, 1.0)
     d2, sd_along, sd_across = line_fit_2d(xy)
+    turn_deg = None
     if cameras is not None:
         # from ``tangent_top`` of the torso length down (default: the line's whole slab; 0.25 keeps arms held
         # out sideways, whose ends the gate cuts, out of it — a T-pose turned the tangents 10° — but measured
         # worse over the sessions: docs/fitting.md)
         t2 = tangent_direction(xy[s_up >= tangent_top * length], (cameras - neck) @ basis.T, 0.5 * bin_m)
-        if t2 is not None and abs(float(t2 @ d2)) >= np.cos(np.radians(tangent_max_deg)):
-            d2 = t2  # within reach of the line's bias; further off (a bent trunk, arms in the slab): the line
+        if t2 is not None:
+            t2 = t2 if float(t2 @ d2) >= 0 else -t2
+            turn = float(np.degrees(np.arctan2(d2[0] * t2[1] - d2[1] * t2[0], float(t2 @ d2))))
+            if abs(turn) <= tangent_turn_max_deg:
+                turn_deg = turn
+                if abs(turn) <= tangent_max_deg or (tangent_centre_deg is not None
+                                                    and abs(turn - tangent_centre_deg) <= tangent_band_deg):
+                    d2 = t2  # within reach of the line's bias; further off (a bent trunk, arms in the slab): the line
     lat = unit(d2[0] * basis[0] + d2[1] * basis[1])
     if prev_lateral is not None and float(np.dot(lat, prev_lateral)) < 0:
         lat = -lat
     lo = gate & (s >= lower[0] * length) & (s <= lower[1] * length)
     d = take_rows(c.d, lo)
     if len(d) < 10:
-        return TorsoShape(lat, None, None, sd_along / max(sd_across, 1e-6))
+        return TorsoShape(lat, None, None, sd_along / max(sd_across, 1e-6), turn_deg)
     fwd = cross3(lat, -axis_down)
     u = d @ lat
     v = d @ fwd
     width = _central_run(u - median(u), bin_m)
     depth = _central_run(v - median(v), bin_m)
-    return TorsoShape(lat, 0.5 * width, 0.5 * depth, sd_along / max(sd_across, 1e-6))
+    return TorsoShape(lat, 0.5 * width, 0.5 * depth, sd_along / max(sd_across, 1e-6), turn_deg)
 
 
 def _central_run(x: np.ndarray, bin_m: float) -> float:

@@ -49,6 +49,7 @@ class _State:
     facing: float = 0.0  # decaying sum of front/back votes (positive: the lateral's sign is right)
     held: np.ndarray = field(default_factory=lambda: np.zeros(NJ, np.int64))  # frames each joint's jump was held back
     floor_z: float = -np.inf  # the hull's lowest voxel at initialisation (the floor)
+    tangent_bias: float = 0.0  # the line's learnt turn from the tangents, degrees (lateral_tangent_bias_s)
 
 
 def _spread_labels(sub_labels: np.ndarray, keep: np.ndarray, m: int) -> np.ndarray:
@@ -279,7 +280,14 @@ class Tracker:
         shape = ts.measure_torso(pts, free, neck, axis_down, md.torso_length.value, gate_radius=0.3,
                                  bin_m=self.grid.voxel_m, prev_lateral=st.lateral, coords=nc, exclude=exclude,
                                  cameras=self._cams if cfg.lateral_from == "tangents" else None,
-                                 tangent_max_deg=cfg.lateral_tangent_max_deg, tangent_top=cfg.lateral_tangent_top)
+                                 tangent_max_deg=cfg.lateral_tangent_max_deg, tangent_top=cfg.lateral_tangent_top,
+                                 tangent_centre_deg=st.tangent_bias if cfg.lateral_tangent_bias_s > 0 else None,
+                                 tangent_band_deg=cfg.lateral_tangent_bias_band_deg,
+                                 tangent_turn_max_deg=cfg.lateral_tangent_turn_max_deg)
+        if cfg.lateral_tangent_bias_s > 0 and shape.tangent_turn_deg is not None:
+            # beyond the paper: the line's turn from the tangents, learnt (a slow running mean), centres the gate
+            a = min(1.0, max(t - st.t, 0.0) / cfg.lateral_tangent_bias_s)
+            st.tangent_bias += a * (shape.tangent_turn_deg - st.tangent_bias)
         lat = shape.lateral
         w = cfg.orientation_smoothing
         # a round cross-section says little about the left-right direction: trust the line fit
