@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_cylinder, in_sphere, kmeans2, line_fit_2d,
-                                            in_cube, median, offsets, row_sum, sq_dist, sq_norms, take_rows, unit,
+                                            in_cube, median, offsets, percentile, row_sum, sq_dist, sq_norms, take_rows, unit,
                                             xy_dist)
 from bodypad.models.skeleton import JOINT_INDEX as J
 from bodypad.pipeline.fit.limbs import segment_dist2, two_bone, validate_roots
@@ -62,6 +62,26 @@ def test_column_kernels_equal_the_plain_row_expressions_bit_for_bit() -> None:
         assert all(np.array_equal(a, b) for a, b in zip(line_fit_2d(xy), _line_fit_2d_plain(xy))) if n > 1 else True
         assert np.array_equal(cross3(c, b), np.cross(c, b)) and np.array_equal(cross3(b, [0.0, 0.0, 1.0]), np.cross(b, [0, 0, 1.0]))
         assert np.array_equal(unit(b), b / np.linalg.norm(b)) and np.array_equal(unit(np.zeros(3), fallback=c), c)
+
+
+def test_percentile_equals_numpys_linear_percentile_bit_for_bit() -> None:
+    # the outer-edge shift, the joint radii, the head's top and the torso's runs take percentiles of a few hundred
+    # values every frame; the fast path must give np.percentile's value to the last bit, rounding included
+    rng = np.random.default_rng(11)
+    qs = (0.0, 2.0, 5.0, 50.0, 95.0, 98.0, 100.0, 100.0 / 3.0)
+    for n in (1, 2, 3, 4, 7, 20, 101, 400, 2001):
+        for scale in (1e-3, 0.3, 50.0):
+            x = rng.normal(size=n) * scale + rng.normal()
+            for v in (x, np.round(x, 1)):  # ties too
+                for q in qs + (float(rng.uniform(0, 100)),):
+                    got, want = percentile(v, q), float(np.percentile(v, q))
+                    assert got == want, (n, q, got, want)
+                    assert isinstance(got, float)
+    assert np.isnan(percentile(np.array([1.0, np.nan, 3.0]), 50.0))  # what numpy says, not a wrong number
+    x = rng.normal(size=50)
+    before = x.copy()
+    percentile(x, 95.0)
+    assert np.array_equal(x, before)  # the caller's array is not reordered
 
 
 def test_a_query_that_nearby_holds_selects_the_same_points_as_on_all() -> None:

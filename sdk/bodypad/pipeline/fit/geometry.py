@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 __all__ = [
-    "offsets", "sq_norms", "sq_dist", "xy_dist", "in_cube", "take_rows", "row_sum", "median", "cross3", "Nearby", "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords",
+    "offsets", "sq_norms", "sq_dist", "xy_dist", "in_cube", "take_rows", "row_sum", "median", "percentile", "cross3", "Nearby", "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords",
     "line_fit_2d", "kmeans2", "project_onto_plane", "perpendicular_in_plane", "angle_deg",
 ]
 
@@ -98,6 +98,26 @@ def median(x: np.ndarray) -> np.floating:
         return np.partition(x, h)[h]
     part = np.partition(x, (h - 1, h))
     return (part[h - 1] + part[h]) / 2
+
+
+def percentile(x: np.ndarray, q: float) -> float:
+    """``np.percentile(x, q)`` of a 1-D float array with the default (linear) method, as a float, bit for bit:
+    the two order statistics around ``(n - 1) · q / 100`` by ``np.partition`` and numpy's own interpolation
+    (``a + (b - a)·γ``, or ``b - (b - a)·(1 - γ)`` from γ = 0.5 on), without the generic machinery (about a
+    tenth of the time on the fitter's few hundred values). NaNs or an empty array go to ``np.percentile``.
+    """
+    n = len(x)
+    if n == 0 or np.isnan(x).any():
+        return float(np.percentile(x, q))
+    v = (n - 1) * (q / 100)
+    if v >= n - 1:
+        return float(np.partition(x, n - 1)[n - 1])
+    lo = math.floor(v) if v > 0 else 0
+    gamma = v - lo
+    part = np.partition(x, (lo, lo + 1))
+    a, b = float(part[lo]), float(part[lo + 1])
+    diff = b - a
+    return b - diff * (1 - gamma) if gamma >= 0.5 else a + diff * gamma
 
 
 def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:

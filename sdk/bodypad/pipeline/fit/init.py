@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bodypad.models.config.fit import FitConfig
-from bodypad.pipeline.fit.geometry import centroid, cross3, in_cube, offsets, take_rows, unit, xy_dist
+from bodypad.pipeline.fit.geometry import centroid, cross3, in_cube, offsets, percentile, take_rows, unit, xy_dist
 from bodypad.pipeline.fit.model import BodyModel
 
 __all__ = ["InitGuess", "initial_guess", "facing_from_feet", "facing_from_arms"]
@@ -91,7 +91,7 @@ def _guess(pts: np.ndarray, config: FitConfig, model: BodyModel | None, stature_
     if head is None or n < 5:
         return None
     spread = xy_dist(take_rows(pts, top), head)
-    if float(np.percentile(spread, 95)) > config.init_head_spread_m:
+    if percentile(spread, 95.0) > config.init_head_spread_m:
         return None
     if column:  # the head stands free at its height: around it (to 35 cm) only arms, not a mass (a flooded hull)
         slab = z >= float(head[2]) - r_head

@@ -12,6 +12,7 @@ import numpy as np
 
 from bodypad.pipeline.fit.geometry import (axis_coords, centroid, in_sphere, kmeans2, offsets, project_onto_plane,
                                             sq_dist, sq_norms, take_rows, unit)
+from bodypad.pipeline.fit.geometry import percentile as percentile_  # two functions have an argument "percentile"
 
 __all__ = ["segment_dist2", "assign_to_limbs", "init_shoulder", "kmeans_roots", "validate_roots", "outer_edge_shift",
            "cross_section_radius", "LimbFit", "fit_limb", "two_bone", "extremity", "takes_retry"]
@@ -357,7 +358,7 @@ def extremity(pts: np.ndarray, origin: np.ndarray, direction: np.ndarray, *, rad
     m = (s > 0) & (s <= max_reach) & (r2 <= radius * radius)
     if int(m.sum()) < min_voxels:
         return None
-    return float(np.percentile(s[m], 98))
+    return percentile_(s[m], 98.0)
 
 
 def outer_edge_shift(pts: np.ndarray, joint: np.ndarray, outward: np.ndarray, radius: float, *, pad: float,
@@ -380,7 +381,7 @@ def outer_edge_shift(pts: np.ndarray, joint: np.ndarray, outward: np.ndarray, ra
     if int(m.sum()) < 5:
         return 0.0
     u = (take_rows(pts, m) - joint) @ outward
-    return float(np.clip(np.percentile(u, percentile) + pad - radius, limits[0], limits[1]))
+    return min(max(percentile_(u, percentile) + pad - radius, limits[0]), limits[1])  # np.clip of a float
 
 
 def cross_section_radius(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, outward: np.ndarray, prior: float,
@@ -408,7 +409,7 @@ def cross_section_radius(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, o
     if int(m.sum()) < min_voxels:
         return None
     u = take_rows(d, m) @ outward
-    lo, hi = np.percentile(u, [100.0 - percentile, percentile])
+    lo, hi = percentile_(u, 100.0 - percentile), percentile_(u, percentile)
     return float(0.5 * (hi - lo) + pad)
 
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_cube, in_sphere, line_fit_2d,
                                             median, offsets, sq_norms, take_rows, unit)
+from bodypad.pipeline.fit.geometry import percentile as percentile_  # anchor_head_top has an argument "percentile"
 from bodypad.pipeline.fit.limbs import segment_dist2
 
 __all__ = [
@@ -125,7 +126,7 @@ def anchor_head_top(pts: np.ndarray, free: np.ndarray, head: np.ndarray, up: np.
     m = free & (r2 <= (column * radius) ** 2) & (h >= -radius) & (h <= 2.0 * radius)
     if int(m.sum()) < min_voxels:
         return 0.0
-    return float(np.percentile(h[m], percentile)) - radius
+    return percentile_(h[m], percentile) - radius
 
 
 def refine_neck(pts: np.ndarray, free: np.ndarray, estimate: np.ndarray, radius: float) -> tuple[np.ndarray, int]:
@@ -383,7 +384,7 @@ def _central_run(x: np.ndarray, bin_m: float) -> float:
     occ[k - first] = True
     zero = -first  # where bin 0 is in occ
     if not (0 <= zero < len(occ) and occ[zero]):
-        return float(np.percentile(x, 98) - np.percentile(x, 2))
+        return percentile_(x, 98.0) - percentile_(x, 2.0)
     gaps = np.flatnonzero(~occ)
     above, below = gaps[gaps > zero], gaps[gaps < zero]
     hi = (int(above[0]) if len(above) else len(occ)) - 1 - zero
