@@ -437,3 +437,37 @@ def test_tangents_past_the_gate_are_kept_where_the_lines_turn_has_been_learnt() 
     assert off(shape(turn + 6.0).lateral) > 10.0     # outside it: the line
     assert off(shape(turn, turn_max=abs(turn) - 1).lateral) > 10.0  # past the outer limit: never
     assert shape(turn, turn_max=abs(turn) - 1).tangent_turn_deg is None
+
+
+def _shank(axis_xy: tuple[float, float], r: float, z: tuple[float, float], vox: float = 0.02) -> np.ndarray:
+    """Voxel centres (a 20 mm grid) of a vertical cylinder of radius r about the line through axis_xy."""
+    g = np.arange(-0.4, 0.4 + 1e-9, vox) + vox / 2
+    zz = np.arange(z[0], z[1] + 1e-9, vox) + vox / 2
+    x, y, zc = np.meshgrid(g, g, zz, indexing="ij")
+    p = np.stack([x.ravel(), y.ravel(), zc.ravel()], 1)
+    return p[np.hypot(p[:, 0] - axis_xy[0], p[:, 1] - axis_xy[1]) <= r]
+
+
+@pytest.mark.parametrize("axis_x", [0.0, 0.005, 0.01, 0.015])  # the shank's axis at four places within a voxel
+def test_the_end_section_takes_a_foot_out_of_the_phantom_behind_the_calf(axis_x: float) -> None:
+    from bodypad.pipeline.fit.limbs import slab_offset
+
+    r = 0.045
+    shank = _shank((axis_x, 0.0), r, (0.10, 0.50))
+    g = shank[(shank[:, 2] > 0.2) & (shank[:, 2] < 0.4)]
+    phantom = np.vstack([g - [k * 0.02, 0, 0] for k in range(1, 6)])        # 10 cm of phantom behind the calf (−x)
+    toes = _shank((axis_x + 0.08, 0.0), 0.04, (0.0, 0.06))                   # the foot beyond the ankle, forward
+    pts = np.unique(np.vstack([shank, phantom, toes]).round(6), axis=0)
+    knee, ankle_true = np.array([axis_x, 0.0, 0.50]), np.array([axis_x, 0.0, 0.10])
+    # the sphere steps' direction: the knee towards the centroid of the whole shank, as long as the bone
+    c = pts[(pts[:, 2] > 0.1) & (pts[:, 2] < 0.5)].mean(axis=0)
+    foot = knee + unit(c - knee) * 0.40
+    assert np.linalg.norm(foot - ankle_true) > 0.03                          # pulled back by the phantom
+    bone = unit(foot - knee)
+    moved = foot + slab_offset(pts, foot, bone, r, along=(-1.0, 0.0))
+    moved = knee + unit(moved - knee) * 0.40                                  # bone length held, as the tracker does
+    assert np.linalg.norm(moved - ankle_true) <= 0.012                       # back onto the ankle, within ~half a voxel
+    # a clean shank leaves the foot where it is; too few voxels move nothing
+    clean = _shank((axis_x, 0.0), r, (0.10, 0.50))
+    assert np.linalg.norm(slab_offset(clean, ankle_true, np.array([0.0, 0.0, -1.0]), r)) <= 0.006
+    assert np.array_equal(slab_offset(clean[:4], ankle_true, np.array([0.0, 0.0, -1.0]), r), np.zeros(3))

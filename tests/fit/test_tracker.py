@@ -238,13 +238,15 @@ def test_loose_sleeves_are_measured_so_that_hanging_arms_stay_on_the_body() -> N
     down = [skeleton(**_arms(0.5 - 0.45 * k / 8)) for k in range(1, 9)] + [skeleton(**_arms(0.05))] * 6
     hands = [J["left_hand"], J["right_hand"]]
     err = {}
-    for learn in (True, False):
-        tr = Tracker(FitConfig(limb_girth_from_data=learn), GRID)
+    for learn in (True, False, "default"):
+        # the radii alone (end_recentre, which also moves the hands onto their forearms, off), then the defaults
+        cfg = FitConfig() if learn == "default" else FitConfig(limb_girth_from_data=learn, end_recentre=())
+        tr = Tracker(cfg, GRID)
         res = [tr.update(occupancy(j, inflate=0.03), i * DT) for i, j in enumerate(out + down)]
         assert all(r.tracked for r in res)
         # sideways (the body's lateral axis is x here); the hands' vertical offset is the capsules' end, either way
         err[learn] = max(float(np.abs(r.joints[hands, 0] - j[hands, 0]).max()) for r, j in zip(res[-4:], down[-4:]))
-        if learn:
+        if learn is True:
             prior = tr.model.girth["elbow"]
             assert prior.learnt and prior.value > 0.023 * tr.model.stature + 0.02  # wider than the table by the clothes
-    assert err[True] < 0.01 and err[False] > 0.02
+    assert err[True] < 0.01 and err[False] > 0.02 and err["default"] < 0.01

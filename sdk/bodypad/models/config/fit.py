@@ -84,6 +84,13 @@ class FitConfig(StrictModel):
     knee_recentre: float = Field(default=2.0, ge=0, le=3, description="Beyond the paper: each knee is re-centred on the voxels in a sphere of this many thigh radii around it (bone length held), 0 = off.")
     elbow_recentre: float = Field(default=1.5, ge=0, le=3, description="The same for the elbows, in upper-arm radii, 0 = off.")
     end_from_extremity: bool = Field(default=False, description="Place hands and feet from the limb's extremity (fingertips, sole) less the hand length / ankle height, then the middle joint by two-bone IK (beyond the paper).")
+    end_recentre: tuple[Literal["arm", "leg"], ...] = Field(
+        default=("arm", "leg"),
+        description="Beyond the paper: the hands (arm) and feet (leg) moved, perpendicular to the lower bone and its length "
+                    "held, onto the centroid of their limb's voxels in the section just before them (the wrist, the ankle; "
+                    "limbs.slab_offset): the sphere steps' centroid of the whole forearm or shank is pulled off the bone by "
+                    "the hull's phantom volume behind a calf or beside a forearm (docs/fitting.md). Empty: off.")
+    end_recentre_along: float = Field(default=1.0, gt=0, le=6, description="Length of end_recentre's section along the bone, in lower-limb radii (0.75-1.0 measured best; 0.5 and 1.5 lose the gain on a leg).")
     limb_outer_edge: bool = Field(default=True, description="Beyond the paper: move each elbow, hand, knee and foot outwards (the body's lateral axis, perpendicular to its bone) so that the outer edge of its limb's voxels lies one joint radius (JOINT_GIRTH × stature) from it, bone lengths held: the 4-camera hull's phantom volume between the legs and beside the torso pulls the sphere steps' centroids inwards.")
     limb_girth_from_data: bool = Field(default=True, description="Beyond the paper: the joint radii the outer-edge placement uses are measured from the voxels — half the width of the limb across its bone, in the outward direction, while the joint is clear of the torso, the head and the other limbs — the median of the first learn_frames such measurements, pooled over left and right, held within 0.8-2.5 × JOINT_GIRTH × stature (sleeves, loose trousers and the hull's own widening make a limb wider than the anthropometric table); off: JOINT_GIRTH × stature.")
     max_joint_speed_m_s: float = Field(default=6.0, gt=0, description="A joint moving faster than this is an impossible jump: the previous displacement is applied instead, m/s.")

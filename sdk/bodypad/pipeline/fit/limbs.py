@@ -15,7 +15,7 @@ from bodypad.pipeline.fit.geometry import (axis_coords, centroid, in_sphere, kme
 from bodypad.pipeline.fit.geometry import percentile as percentile_  # two functions have an argument "percentile"
 
 __all__ = ["segment_dist2", "assign_to_limbs", "init_shoulder", "kmeans_roots", "validate_roots", "outer_edge_shift",
-           "cross_section_radius", "LimbFit", "fit_limb", "two_bone", "extremity", "takes_retry"]
+           "cross_section_radius", "slab_offset", "LimbFit", "fit_limb", "two_bone", "extremity", "takes_retry"]
 
 
 def segment_dist2(pts: np.ndarray, a: np.ndarray, b: np.ndarray, *, from_a: list | None = None) -> np.ndarray:
@@ -411,6 +411,26 @@ def cross_section_radius(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, o
     u = take_rows(d, m) @ outward
     lo, hi = percentile_(u, 100.0 - percentile), percentile_(u, percentile)
     return float(0.5 * (hi - lo) + pad)
+
+
+def slab_offset(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, radius: float, *,
+                along: tuple[float, float] = (-1.5, 0.0), reach: float = 2.5, min_voxels: int = 5) -> np.ndarray:
+    """(3,) offset, perpendicular to ``bone``, from a limb joint to the centroid of its limb's cross-section
+    just before it (metres); zeros with fewer than ``min_voxels`` voxels.
+
+    The slab: the voxels whose position along unit ``bone`` (from the joint) lies within ``along`` × ``radius``
+    and within ``reach`` × ``radius`` of the bone's line. Beyond the paper: the lower limb's sphere steps take the
+    centroid of the whole shank or forearm, which a 4-camera hull's phantom volume behind a calf pulls off the
+    bone (docs/fitting.md); the section just above the ankle or the wrist is narrow and rarely in the phantom.
+    """
+    d = offsets(pts, joint)
+    s = d @ bone
+    r2 = sq_norms(d) - s * s
+    m = (s >= along[0] * radius) & (s <= along[1] * radius) & (r2 <= (reach * radius) ** 2)
+    if int(m.sum()) < min_voxels:
+        return np.zeros(3)
+    c = take_rows(d, m).mean(axis=0)
+    return c - bone * float(c @ bone)
 
 
 def _seg_mask(pts: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:

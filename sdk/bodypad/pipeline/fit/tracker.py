@@ -433,6 +433,14 @@ class Tracker:
                                       margin=cfg.limb_reach_retry_margin):
                         fit = fit2
             mid_j, end_j = fit.mid, fit.end
+            if name.split("_")[1] in cfg.end_recentre and len(limb_pts):
+                # beyond the paper: the hand or foot onto the centre of its limb's section just before it (the wrist,
+                # the ankle), perpendicular to the lower bone, its length held: the sphere steps' centroid of the
+                # whole forearm or shank is pulled off the bone by the 4-camera hull's phantom behind a calf or
+                # beside a forearm, which rarely reaches down to the narrow section at the joint
+                bone = unit(end_j - mid_j)
+                end_j = end_j + lb.slab_offset(limb_pts, end_j, bone, R2, along=(-cfg.end_recentre_along, 0.0))
+                end_j = mid_j + unit(end_j - mid_j) * L2
             if cfg.limb_outer_edge and len(limb_pts):
                 # beyond the paper: the joints from the limb's outer edge (limbs.outer_edge_shift), each along the
                 # body's outward lateral made perpendicular to its bone (the upper bone for the middle joint, the
