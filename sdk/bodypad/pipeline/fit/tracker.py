@@ -448,6 +448,7 @@ class Tracker:
                 # it is), lengths held; the tracked directions below stay those of the sphere steps
                 side = lat if name.startswith("left") else -lat
                 pad = 0.5 * self.grid.voxel_m
+                edge_limits = (-cfg.limb_outer_edge_inward_m, cfg.limb_outer_edge_outward_m)
                 shifted = []
                 for joint, bone, jname in ((mid_j, unit(mid_j - root), mname), (end_j, unit(end_j - mid_j), e)):
                     out = side - bone * float(side @ bone)
@@ -462,7 +463,7 @@ class Tracker:
                                 r = lb.cross_section_radius(limb_pts, joint, bone, out, prior, pad=pad)
                                 est.add(None if r is None else float(np.clip(r, 0.8 * prior, 2.5 * prior)))
                             radius = est.value
-                        joint = joint + out * lb.outer_edge_shift(limb_pts, joint, out, radius, pad=pad)
+                        joint = joint + out * lb.outer_edge_shift(limb_pts, joint, out, radius, pad=pad, limits=edge_limits)
                     shifted.append(joint)
                 mid_j = root + unit(shifted[0] - root) * L1
                 end_j = mid_j + unit(shifted[1] - mid_j) * L2
