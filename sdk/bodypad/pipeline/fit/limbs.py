@@ -191,7 +191,7 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
              L1: float, L2: float, R1: float, R2: float, offset: float,
              prev_dirs: tuple[np.ndarray, np.ndarray] | None, mode: str = "tracked",
              sphere_margin: float = 1.3, refine_fraction: float = 0.35, refine_iterations: int = 2,
-             end_recentre: bool = False, mid_recentre: float = 0.0, end_offset: float | None = None,
+             end_sphere: bool = False, mid_recentre: float = 0.0, end_offset: float | None = None,
              extremity_radius: float = 0.07) -> LimbFit:
     """The sphere steps of METHOD §5.4 for one limb (arm or leg).
 
@@ -206,7 +206,7 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
     frame) or radius ``sphere_margin``·L1/2 at root + prev_dir·L1/2
     ("tracked") — gives C_ed; spheres of ``refine_fraction``·L1 at the
     segment's middle refine the direction (the paper's second sphere);
-    C_e = root + V̂·L1 (bone length held). With ``end_recentre`` a sphere of
+    C_e = root + V̂·L1 (bone length held). With ``end_sphere`` a sphere of
     R1 at C_e re-centres it (grown until it finds voxels), as the paper's
     last step; ``mid_recentre`` > 0 re-centres the middle joint alone, with a
     sphere of ``mid_recentre``·R1 (beyond the paper: where the visual hull
@@ -232,8 +232,8 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
                         refine_iterations=refine_iterations)
     mid = root + d_up * L1
     n_mid = n1
-    if end_recentre or mid_recentre > 0:
-        r = R1 if end_recentre else mid_recentre * R1
+    if end_sphere or mid_recentre > 0:
+        r = R1 if end_sphere else mid_recentre * R1
         mid_c, n_mid = _grow_centroid(pts, None, mid, r, 3 * r)
         d_up = unit(mid_c - root, fallback=d_up)
         mid = root + d_up * L1
@@ -248,7 +248,7 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
     d_lo, n_end = _segment(pts, pool, mid, c2, rad2, L2, fb2, refine_r=refine_fraction * L2,
                            refine_iterations=refine_iterations)
     end = mid + d_lo * L2
-    if end_recentre:
+    if end_sphere:
         end_c, n_end = _grow_centroid(pts, pool, end, R2, 3 * R2)
         d_lo = unit(end_c - mid, fallback=d_lo)
         end = mid + d_lo * L2
@@ -402,10 +402,7 @@ def cross_section_radius(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, o
     not the body: where the hull is wider than the limb (clothes, the 4 views' polygon around a round limb) it
     is wider, as the outer edge the shift is measured from is.
     """
-    d = offsets(pts, joint)
-    s = d @ bone
-    r2 = sq_norms(d) - s * s
-    m = (s >= along[0] * prior) & (s <= along[1] * prior) & (r2 <= (2.5 * prior) ** 2)
+    d, m = _section(pts, joint, bone, prior, along, 2.5)
     if int(m.sum()) < min_voxels:
         return None
     u = take_rows(d, m) @ outward
@@ -423,14 +420,21 @@ def slab_offset(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, radius: fl
     centroid of the whole shank or forearm, which a 4-camera hull's phantom volume behind a calf pulls off the
     bone (docs/fitting.md); the section just above the ankle or the wrist is narrow and rarely in the phantom.
     """
-    d = offsets(pts, joint)
-    s = d @ bone
-    r2 = sq_norms(d) - s * s
-    m = (s >= along[0] * radius) & (s <= along[1] * radius) & (r2 <= (reach * radius) ** 2)
+    d, m = _section(pts, joint, bone, radius, along, reach)
     if int(m.sum()) < min_voxels:
         return np.zeros(3)
     c = take_rows(d, m).mean(axis=0)
     return c - bone * float(c @ bone)
+
+
+def _section(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, radius: float, along: tuple[float, float],
+             reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """Offsets (N, 3) of ``pts`` from ``joint`` and the mask of those whose position along unit ``bone`` lies
+    within ``along`` × ``radius`` and within ``reach`` × ``radius`` of the bone's line (a limb's cross-section)."""
+    d = offsets(pts, joint)
+    s = d @ bone
+    r2 = sq_norms(d) - s * s
+    return d, (s >= along[0] * radius) & (s <= along[1] * radius) & (r2 <= (reach * radius) ** 2)
 
 
 def _seg_mask(pts: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:

@@ -375,6 +375,7 @@ class Tracker:
         root_d2: list[np.ndarray] = []  # per limb, the free voxels' squared distances to its root
         owner, _ = lb.assign_to_limbs(free_pts, chains, root_d2=root_d2)
         limit = np.cos(np.radians(cfg.max_elbow_flexion_deg))
+        edge_limits = (-cfg.limb_outer_edge_inward_m, cfg.limb_outer_edge_outward_m)
         from_neck = None  # offsets of the free voxels from the neck and along the spine, for the retries
         for k, name in enumerate(names):
             r, mname, e = LIMBS[name]
@@ -448,7 +449,6 @@ class Tracker:
                 # it is), lengths held; the tracked directions below stay those of the sphere steps
                 side = lat if name.startswith("left") else -lat
                 pad = 0.5 * self.grid.voxel_m
-                edge_limits = (-cfg.limb_outer_edge_inward_m, cfg.limb_outer_edge_outward_m)
                 shifted = []
                 for joint, bone, jname in ((mid_j, unit(mid_j - root), mname), (end_j, unit(end_j - mid_j), e)):
                     out = side - bone * float(side @ bone)
