@@ -147,6 +147,11 @@ class Pad:
                            and callable(getattr(pipeline, "finish", None)))
         # Segmented sets waiting for the processing thread: one, so segmentation runs at most one set ahead.
         self._segmented: queue.Queue = queue.Queue(maxsize=1)
+        # Sets the segmentation workers may have in hand at once (Pipeline.segments_ahead): more than one only
+        # for sources that wait for the pad (recordings, lock-step): a live set must not wait behind another.
+        self._ahead = (min(config.segment_ahead, int(getattr(pipeline, "segments_ahead", 1)))
+                       if self._split and not self.live and callable(getattr(pipeline, "segment_submit", None))
+                       else 1)
         self._dropped = 0          # by the capture thread (queue full)
         self._dropped_stale = 0    # by the segmentation thread (a newer set was waiting)
         self._dropped_reported = 0
@@ -355,10 +360,11 @@ class Pad:
                     except queue.Empty:
                         pass
 
-    def _next_frames(self) -> tuple[Any, bool]:
-        """``(frame set or None, ended)``: the next set to process — for a live source the newest waiting."""
+    def _next_frames(self, wait: bool = True) -> tuple[Any, bool]:
+        """``(frame set or None, ended)``: the next set to process — for a live source the newest waiting.
+        ``wait=False``: only one already waiting."""
         try:
-            fs = self._frames.get(timeout=0.2)
+            fs = self._frames.get(timeout=0.2) if wait else self._frames.get_nowait()
         except queue.Empty:
             return None, False
         if fs is _END:
@@ -376,6 +382,9 @@ class Pad:
 
     def _segment_loop(self) -> None:
         try:
+            if self._ahead > 1:
+                self._segment_ahead_loop()
+                return
             ended = False
             while not ended and not self._stop.is_set():
                 fs, ended = self._next_frames()
@@ -386,6 +395,32 @@ class Pad:
             self._error = exc
         finally:
             self._put(self._segmented, _END)
+
+    def _segment_ahead_loop(self) -> None:
+        """Segmentation with up to ``self._ahead`` sets in the worker processes' hands: the next set is
+        submitted as soon as it is there, so a worker that is done with its cameras of one set starts on the
+        next while the other is still busy; sets are collected and handed on in order."""
+        pipe, in_hand, ended = self.pipeline, 0, False
+        while not self._stop.is_set():
+            if in_hand < self._ahead and not ended:
+                fs, ended = self._next_frames(wait=in_hand == 0)
+                if fs is not None:
+                    try:
+                        pipe.segment_submit(fs)
+                    except BaseException:
+                        for _ in range(in_hand):  # the sets before the bad one are still processed
+                            seg = pipe.segment_collect()
+                            self._put(self._segmented, (seg.fs, seg))
+                        raise
+                    in_hand += 1
+                    continue
+            if in_hand == 0:
+                if ended:
+                    return
+                continue
+            seg = pipe.segment_collect()
+            in_hand -= 1
+            self._put(self._segmented, (seg.fs, seg))
 
     def _next_work(self) -> tuple[Any, bool]:
         """``(work or None, ended)``: a segmented set (split pipeline) or a frame set (whole pipeline)."""

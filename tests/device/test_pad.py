@@ -241,6 +241,8 @@ def test_threaded_pad_gives_the_same_results_as_the_sequential_pipeline(syntheti
         # the path under test: two halves, the cameras on 2 threads or in 2 worker processes
         assert pad._split and pad.pipeline.workers == 2
         assert getattr(pad.pipeline.segmenter, "processes", 0) == processes
+        # worker processes get the next set while finishing this one (a recording: nothing is live)
+        assert pad._ahead == (2 if processes else 1)
         events = list(pad)
         if processes:
             workers = [w.proc for w in pad.pipeline.segmenter._started]
@@ -251,6 +253,14 @@ def test_threaded_pad_gives_the_same_results_as_the_sequential_pipeline(syntheti
     for a, b in zip(rec.results, expected):
         _same_result(a, b)
     assert sum(r.fit.tracked for r in expected) > len(frames) // 2  # a real session, not an empty scene
+    if processes:  # a live source's set never waits behind another in the workers
+        with bodypad.open(MemoryBackend(world.rig, frames[:2], fps=world.fps, live=True),
+                          pipeline=_pipeline_factory(2, processes)) as pad:
+            assert pad._split and pad._ahead == 1
+        cfg1 = PadConfig(segment_ahead=1)
+        with bodypad.open(MemoryBackend(world.rig, frames[:2], fps=world.fps), config=cfg1,
+                          pipeline=_pipeline_factory(2, processes)) as pad:
+            assert pad._ahead == 1
     assert [e.name for e in events if e.type == "command"] == [e.name for r in expected for e in r.events
                                                                 if e.type == "command"]
 
@@ -289,3 +299,21 @@ def test_a_segmentation_failure_on_its_thread_reaches_the_game_thread():
                 pad.wait(1.0)
         assert pad.ended
         assert pad.state.frames_processed == 7  # every set before the failing one was finished
+
+
+def test_a_bad_image_ahead_is_a_clear_error_after_every_set_before_it_is_processed(synthetic_frames):
+    """With two sets in the workers' hands, a bad image in the later one must not cost the good set before
+    it: that set is processed and reaches the game, then the error names the image."""
+    from bodypad.capture.memory import MemoryBackend
+
+    world, frames = synthetic_frames
+    sets = [list(f) for f in frames[:8]]
+    sets[6][1] = sets[6][1][..., :2]  # (H, W, 2): not an image
+    rec = Results()
+    with bodypad.open(MemoryBackend(world.rig, sets, fps=world.fps), pipeline=_pipeline_factory(2, 2),
+                      plugins=[rec]) as pad:
+        assert pad._ahead == 2
+        with pytest.raises(bodypad.BodypadInputError, match=r"images\[1\]"):
+            for _ in range(1000):
+                pad.wait(1.0)
+    assert [r.index for r in rec.results] == [0, 1, 2, 3, 4, 5]

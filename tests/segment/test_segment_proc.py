@@ -60,6 +60,50 @@ def test_worker_processes_give_the_plain_segmenters_masks_bit_for_bit(frames, pr
         assert all(np.array_equal(x, y) for x, y in zip(proc.apply(images), plain.apply(images)))
 
 
+def test_sets_submitted_ahead_come_back_in_order_with_the_plain_segmenters_masks(frames, proc):
+    """Two sets in the workers' hands at once (no barrier between the workers): each camera is still
+    segmented in frame order by its own worker, so every set's masks and shadows are those of the plain
+    segmenter, and nothing else may be asked of the workers while answers are due."""
+    from bodypad.pipeline.segment_proc import SLOTS
+
+    world, sets = frames
+    plain = Segmenter(world.rig, SegmentConfig())
+    expected = []
+    for images in sets:
+        expected.append((plain.apply(images), [plain.last_shadow(c) for c in range(3)]))
+    assert SLOTS == 2
+    got, i = [], 0
+    while len(got) < len(sets):
+        while i < len(sets) and proc.pending < SLOTS:  # keep the workers two sets ahead
+            proc.submit(sets[i])
+            i += 1
+        if proc.pending == SLOTS:
+            with pytest.raises(SegmentWorkerError, match="already in hand"):
+                proc.submit(sets[0])
+            with pytest.raises(SegmentWorkerError, match="not collected"):
+                proc.apply(sets[0])
+            with pytest.raises(SegmentWorkerError, match="not collected"):
+                proc.path_counts(0)
+        got.append((proc.collect(), [proc.last_shadow(c) for c in range(3)]))
+    shadowed = 0
+    for n, ((a, sa), (b, sb)) in enumerate(zip(got, expected, strict=True)):
+        for c in range(3):
+            assert np.array_equal(a[c], b[c]), f"set {n} camera {c}"
+            assert (sa[c] is None) == (sb[c] is None) and (sa[c] is None or np.array_equal(sa[c], sb[c])), \
+                f"set {n} camera {c}"
+            shadowed += 0 if sa[c] is None else int(sa[c].sum())
+    assert shadowed > 100 and sum(int(m.sum()) for m in got[-1][0]) > 100  # a real player and his shadow
+    assert proc.frame == plain.frame == len(sets)
+    with pytest.raises(SegmentWorkerError, match="without a submitted"):
+        proc.collect()
+    bad = list(sets[0])
+    bad[1] = bad[1][..., :2]
+    with pytest.raises(BodypadInputError, match=r"images\[1\]"):
+        proc.submit(bad)
+    assert proc.pending == 0  # nothing was sent for the bad set; the workers go on
+    assert all(np.array_equal(x, y) for x, y in zip(proc.apply(sets[5]), plain.apply(sets[5])))
+
+
 def test_bad_input_is_a_typed_error_naming_the_image_and_the_workers_go_on(frames, proc):
     world, sets = frames
     before = proc.apply(sets[0])

@@ -26,6 +26,7 @@ import logging
 import os
 import threading
 import time
+from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any, Protocol, Sequence
@@ -137,6 +138,8 @@ class Pipeline:
         self.workers = int(workers) if workers is not None else default_workers(len(rig.cameras))
         self._pool: ThreadPoolExecutor | None = None
         self._pool_lock = threading.Lock()
+        self._submitted: deque[tuple[FrameSet, Any]] = deque()  # segment_submit's sets, oldest first
+        self._collected_at = 0.0
 
     # --- the two halves ----------------------------------------------------------------------
 
@@ -145,6 +148,39 @@ class Pipeline:
         t0 = time.perf_counter()
         masks = self.segment_images(fs.images)
         return Segmented(fs, masks, (time.perf_counter() - t0) * 1e3, self.last_shadows(len(masks)))
+
+    @property
+    def segments_ahead(self) -> int:
+        """Frame sets :meth:`segment_submit` may have in hand before :meth:`segment_collect` (1: no
+        submitting ahead — the segmenter works in this process, or cannot)."""
+        if callable(getattr(self.segmenter, "submit", None)):
+            from bodypad.pipeline.segment_proc import SLOTS
+
+            return SLOTS
+        return 1
+
+    def segment_submit(self, fs: FrameSet) -> None:
+        """Start segmenting ``fs`` and return (worker processes only; see :attr:`segments_ahead`); sets are
+        collected in the order submitted. Without worker processes the set is segmented here and now."""
+        submit = getattr(self.segmenter, "submit", None)
+        if callable(submit):
+            submit(list(fs.images))
+            self._submitted.append((fs, time.perf_counter()))
+        else:
+            self._submitted.append((fs, self.segment(fs)))
+
+    def segment_collect(self) -> Segmented:
+        """The oldest submitted frame set, segmented (:meth:`segment`'s result, bit for bit). Its ``ms``:
+        from when the set was submitted, or when the set before it was collected if later, to now (the
+        time the workers were on it)."""
+        fs, started = self._submitted.popleft()
+        if isinstance(started, Segmented):
+            return started
+        masks = self.segmenter.collect()
+        now = time.perf_counter()
+        t0 = max(started, self._collected_at)
+        self._collected_at = now
+        return Segmented(fs, masks, (now - t0) * 1e3, self.last_shadows(len(masks)))
 
     def last_shadows(self, n: int) -> list[np.ndarray | None] | None:
         """The segmenter's shadow-removed pixels of its last frame set, per camera (None when the

@@ -35,6 +35,7 @@ import subprocess
 import sys
 import threading
 import traceback
+from collections import deque
 from multiprocessing import shared_memory
 from typing import Any, BinaryIO, Iterable, Sequence
 
@@ -49,6 +50,10 @@ from bodypad.pipeline.segment import Segmenter, check_image, check_image_count
 __all__ = ["ProcessSegmenter", "SegmentWorkerError", "can_run_in_processes"]
 
 _HEADER = struct.Struct("<Q")
+
+#: Frame sets the workers may hold at once (:meth:`ProcessSegmenter.submit`): each camera has this many image
+#: and mask buffers, used in turn.
+SLOTS = 2
 
 
 class SegmentWorkerError(BodypadError):
@@ -204,9 +209,11 @@ class ProcessSegmenter:
         self._frozen = False
         self._closed = False
         self._lock = threading.Lock()
-        self._images: dict[int, _Buffer] = {}
-        self._masks: dict[int, _Buffer] = {}
+        self._images: dict[tuple[int, int], _Buffer] = {}   # (camera, slot)
+        self._masks: dict[tuple[int, int], _Buffer] = {}
         self._shadows: dict[int, np.ndarray | None] = {}
+        self._pending: deque[tuple[int, dict[int, list[tuple]]]] = deque()  # (slot, jobs per worker), oldest first
+        self._slot = 0
         self._split = [[c for c in range(n) if c % p == k] for k in range(p)]
         self._owner = {c: k for k in range(p) for c in self._split[k]}
         self._started: list[_Worker] | None = None
@@ -254,6 +261,7 @@ class ProcessSegmenter:
         for fs in sets:
             self._check_count(fs)
         self._check_open()
+        self._check_idle("prime")
         for w in self._workers:
             w.send(("prime", [[img if c in w.cameras else None for c, img in enumerate(fs)] for fs in sets]))
         out = [w.reply() for w in self._workers]
@@ -263,40 +271,71 @@ class ProcessSegmenter:
         """How camera ``c``'s frames were detected (see ``Segmenter.path_counts``)."""
         self._check_camera(c)
         self._check_open()
+        self._check_idle("path_counts")
         w = self._workers[self._owner[c]]
         w.send(("counts", c))
         return dict(w.reply())
 
     def apply(self, images: Sequence[np.ndarray | None], *, run: Any = None) -> list[np.ndarray | None]:
         """One frame set → masks, as ``Segmenter.apply`` (``run`` is ignored: the workers are the parallelism)."""
+        self._check_idle("apply")
+        self.submit(images)
+        return self.collect()
+
+    @property
+    def pending(self) -> int:
+        """Frame sets submitted and not yet collected (at most :data:`SLOTS`)."""
+        return len(self._pending)
+
+    def submit(self, images: Sequence[np.ndarray | None]) -> None:
+        """Hand one frame set to the workers and return at once; :meth:`collect` gives its masks.
+
+        Up to :data:`SLOTS` sets may be in hand: a worker that finishes its cameras of one set goes on with
+        the next while the other worker is still busy (no barrier between them). Each camera is still
+        segmented in frame order by the one worker that owns its state, so the masks are those of
+        :meth:`apply` set by set. Bad input raises here, before anything is sent.
+        """
         self._check_count(images)
         self._check_open()
-        jobs: dict[int, list[tuple[int, tuple, tuple]]] = {k: [] for k in range(self.processes)}
+        if len(self._pending) >= SLOTS:
+            raise SegmentWorkerError(f"{SLOTS} frame sets are already in hand: collect() one first")
+        slot = self._slot
+        jobs: dict[int, list[tuple]] = {k: [] for k in range(self.processes)}
         for c, img in enumerate(images):
             if img is not None:
-                jobs[self._owner[c]].append((c, *self._stage(c, img)))
+                jobs[self._owner[c]].append((c, slot, *self._stage(c, img, slot)))
+        workers = self._workers
+        for k, js in jobs.items():
+            if js:
+                workers[k].send(("apply", js))
+        self._pending.append((slot, jobs))
+        self._slot = (slot + 1) % SLOTS
+
+    def collect(self) -> list[np.ndarray | None]:
+        """The masks of the oldest submitted frame set (waits for its workers), as :meth:`apply` returns them."""
+        if not self._pending:
+            raise SegmentWorkerError("collect() without a submitted frame set")
+        slot, jobs = self._pending.popleft()
         busy = [k for k, js in jobs.items() if js]
-        for k in busy:
-            self._workers[k].send(("apply", jobs[k]))
         error: BaseException | None = None
         for k in busy:  # every worker answers before anything is raised: the protocol stays in step
             try:
                 self._workers[k].reply()
             except BaseException as exc:  # noqa: BLE001 - re-raised below
                 error = error or exc
+        self.frame += 1
         if error is not None:
             raise error
-        out: list[np.ndarray | None] = [None] * len(images)
+        out: list[np.ndarray | None] = [None] * len(self.rig.cameras)
         for k in busy:
-            for c, _, _ in jobs[k]:
-                out[c] = self._read(c)
-        self.frame += 1
+            for c, _, _, _ in jobs[k]:
+                out[c] = self._read(c, slot)
         return out
 
-    def _read(self, c: int) -> np.ndarray:
+    def _read(self, c: int, slot: int) -> np.ndarray:
         """Camera ``c``'s mask from its buffer (bit 0), keeping the shadow-removed pixels (bit 1) for
         :meth:`last_shadow`."""
-        a = self._masks[c].array
+        a = self._masks[(c, slot)].array
         self._shadows[c] = (a > 1) if self.config.shadow.cross_view and a.max(initial=0) > 1 else None  # bit 1 set
         return (a & 1).view(np.bool_)
 
@@ -308,11 +347,12 @@ class ProcessSegmenter:
         """One camera's image → its mask (see ``Segmenter.apply_one``)."""
         self._check_camera(c)
         self._check_open()
-        ispec, mspec = self._stage(c, image)
+        self._check_idle("apply_one")
+        ispec, mspec = self._stage(c, image, 0)
         w = self._workers[self._owner[c]]
-        w.send(("apply_one", c, ispec, mspec, roi))
+        w.send(("apply_one", c, 0, ispec, mspec, roi))
         w.reply()
-        return self._read(c)
+        return self._read(c, 0)
 
     def close(self) -> None:
         """Stop the workers and free the shared memory (idempotent)."""
@@ -323,6 +363,7 @@ class ProcessSegmenter:
         for w in self._started or []:
             w.stop()
         self._started = []
+        self._pending.clear()
         for b in list(self._images.values()) + list(self._masks.values()):
             b.release()
         self._images.clear()
@@ -339,6 +380,7 @@ class ProcessSegmenter:
 
     def _broadcast(self, msg: Any) -> None:
         self._check_open()
+        self._check_idle(str(msg[0]))
         for w in self._workers:
             w.send(msg)
         for w in self._workers:
@@ -348,15 +390,21 @@ class ProcessSegmenter:
         if self._closed:
             raise SegmentWorkerError("the process segmenter is closed")
 
+    def _check_idle(self, what: str) -> None:
+        # the workers answer in order: nothing else may be asked while a submitted set's answers are due
+        if self._pending:
+            raise SegmentWorkerError(f"{what} while {len(self._pending)} submitted frame set(s) are not collected")
+
     def _check_count(self, images: Sequence[Any]) -> None:
         check_image_count(images, len(self.rig.cameras))
 
-    def _stage(self, c: int, img: Any) -> tuple[tuple, tuple]:
-        """Check camera ``c``'s image, copy it into its shared buffer: (image spec, mask spec) for the worker."""
+    def _stage(self, c: int, img: Any, slot: int) -> tuple[tuple, tuple]:
+        """Check camera ``c``'s image, copy it into its shared buffer ``slot``: (image spec, mask spec) for the
+        worker."""
         check_image(c, img)
-        buf = self._buffer(self._images, c, img.shape, np.uint8)
+        buf = self._buffer(self._images, (c, slot), img.shape, np.uint8)
         np.copyto(buf.array, img)
-        return buf.spec, self._buffer(self._masks, c, img.shape[:2], np.uint8).spec
+        return buf.spec, self._buffer(self._masks, (c, slot), img.shape[:2], np.uint8).spec
 
     def _check_camera(self, c: int) -> None:
         if not 0 <= c < len(self.rig.cameras):
@@ -364,12 +412,13 @@ class ProcessSegmenter:
                                     expected=f"0..{len(self.rig.cameras) - 1}", got=str(c))
 
     @staticmethod
-    def _buffer(table: dict[int, _Buffer], c: int, shape: tuple[int, ...], dtype: Any) -> _Buffer:
-        b = table.get(c)
+    def _buffer(table: dict[tuple[int, int], _Buffer], key: tuple[int, int], shape: tuple[int, ...],
+                dtype: Any) -> _Buffer:
+        b = table.get(key)
         if b is None or b.shape != tuple(shape):
             if b is not None:
                 b.release()
-            b = table[c] = _Buffer(tuple(shape), dtype)
+            b = table[key] = _Buffer(tuple(shape), dtype)
         return b
 
 
@@ -435,16 +484,16 @@ def _serve(r: BinaryIO, w: BinaryIO) -> None:
         try:
             op = msg[0]
             if op == "apply":
-                for c, ispec, mspec in msg[1]:
-                    image = _attach(cache, ("image", c), ispec)
-                    _write(_attach(cache, ("mask", c), mspec), seg, c, seg.apply_one(c, image))
+                for c, slot, ispec, mspec in msg[1]:
+                    image = _attach(cache, ("image", c, slot), ispec)
+                    _write(_attach(cache, ("mask", c, slot), mspec), seg, c, seg.apply_one(c, image))
                     del image
                 seg.frame += 1
                 out: Any = None
             elif op == "apply_one":
-                _, c, ispec, mspec, roi = msg
-                image = _attach(cache, ("image", c), ispec)
-                _write(_attach(cache, ("mask", c), mspec), seg, c, seg.apply_one(c, image, roi))
+                _, c, slot, ispec, mspec, roi = msg
+                image = _attach(cache, ("image", c, slot), ispec)
+                _write(_attach(cache, ("mask", c, slot), mspec), seg, c, seg.apply_one(c, image, roi))
                 del image
                 out = None
             elif op == "freeze":

@@ -37,6 +37,12 @@ class PadConfig(StrictModel):
     interpret: InterpretConfig = Field(default_factory=InterpretConfig)
     event_queue_size: int = Field(default=1024, ge=16, le=1_000_000, description="Bounded event queue length.")
     frame_queue_size: int = Field(default=2, ge=1, le=64, description="Frame sets waiting for processing; older ones are dropped.")
+    segment_ahead: int = Field(default=2, ge=1, le=2,
+                               description="Frame sets the segmentation worker processes may have in hand at once, "
+                                           "for sources that wait for the pad (recordings, lock-step): with 2, a "
+                                           "worker done with its cameras of one set starts on the next while the "
+                                           "other is still busy (docs/performance.md). Live sources always use 1, "
+                                           "so a fresh set never waits behind another.")
 
 
 MAX_FILE_BYTES = 1 << 20
