@@ -197,6 +197,7 @@ class _View:
     regional: bool = False                    # the extractor can work on part of the frame
     stats: dict[str, int] = field(default_factory=lambda: {"roi": 0, "full": 0, "redo": 0})
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))  # hidden pixels' noise
+    pending: Callable[[], None] | None = None  # the last frame's background teaching, if deferred
 
 
 def _hide(image: np.ndarray, background: np.ndarray, hidden: np.ndarray, rng: np.random.Generator | None,
@@ -241,6 +242,11 @@ class Segmenter:
     registry:
         A :class:`bodypad.plugins.Registry`; default: a fresh one from the
         installed plugins. ``config.method`` picks its foreground factory.
+    defer_teaching:
+        Leave each frame's slow background update (one band of tiles) for
+        :meth:`finish_teaching` or the camera's next frame, so the mask is
+        ready ~1 ms sooner (the worker processes hand the mask on first). The
+        masks and shadow pixels are the same either way.
 
     Threads: :meth:`apply_one` keeps all its state per camera, so calls for
     *different* cameras may run concurrently; calls for the same camera must
@@ -248,8 +254,10 @@ class Segmenter:
     :meth:`prime` are not to be called while frames are being processed.
     """
 
-    def __init__(self, rig: Rig, config: SegmentConfig | None = None, registry: Any = None) -> None:
+    def __init__(self, rig: Rig, config: SegmentConfig | None = None, registry: Any = None, *,
+                 defer_teaching: bool = False) -> None:
         self.config = config if config is not None else SegmentConfig()
+        self.defer_teaching = bool(defer_teaching)
         if registry is None:
             from bodypad.plugins import make_plugin_manager
 
@@ -282,6 +290,7 @@ class Segmenter:
     def relearn(self) -> None:
         """Forget every background model: the next frames are learnt quickly, as at start-up."""
         for v in self._views:
+            v.pending = None  # a model about to be forgotten needs no teaching
             if v.extractor is not None:
                 v.extractor.reset()
             v.learned = 0
@@ -299,6 +308,7 @@ class Segmenter:
             sampled from a recording. Extractors without a ``prime`` method ignore this.
         :return: number of frame sets used.
         """
+        self.finish_teaching()
         per_cam: list[list[np.ndarray]] = [[] for _ in self.cameras]
         n = 0
         for fs in framesets:
@@ -469,9 +479,13 @@ class Segmenter:
         prev = v.last[y0:y1, x0:x1] if v.last is not None else None  # continuity: regions continuing it seed too
         return player_mask(fg, cfg.regions, scale, previous=prev), feed, sh
 
-    def _teach_bands(self, v: _View, c: int, work: np.ndarray, rate: float, scale: float) -> None:
+    def _teach_bands(self, v: _View, c: int, work: np.ndarray, rate: float, scale: float) -> Callable[[], None] | None:
         """Selective update, one band of tile rows per frame: every row learns every ``update_every``
-        frames, at ``adapt_rate × update_every``, with the player's surroundings replaced by the background."""
+        frames, at ``adapt_rate × update_every``, with the player's surroundings (the last mask, grown)
+        replaced by the background. Returns the teaching as a job to run once this frame's mask and
+        shadow pixels are done (None: no band this frame): it reads only what is captured here — the
+        band's pre-processed rows (copies, never the caller's image) and the last mask — so it may run
+        after the mask has been handed on (:meth:`finish_teaching`)."""
         cfg = self.config
         t = int(v.extractor.tile)
         w, h = v.work  # type: ignore[misc]
@@ -479,26 +493,45 @@ class Segmenter:
         slot = (v.frame + c) % every
         rows = [r for r in range((h + t - 1) // t) if r % every == slot]
         if not rows:
-            return
+            return None
         lr = min(1.0, rate * every)
         protect = None
         if v.box is not None:
             protect = grow_box(v.box, cfg.protect_px * scale, v.work)  # type: ignore[arg-type]
+        last = v.last
+        bands = []
         for r in rows:
             y0, y1 = r * t, min(h, r * t + t)
             teach = self._feed(v, work, (0, y0, w, y1))
-            if protect is not None and protect[1] < y1 and protect[3] > y0 and v.last is not None:
-                d = _disc(cfg.protect_px * scale)
-                m = d.shape[0] // 2
-                a0, a1 = max(0, y0 - m), min(h, y1 + m)
-                near = cv2.dilate(v.last[a0:a1], d)[y0 - a0:y0 - a0 + (y1 - y0)] > 0
-                if near.any():
-                    teach = _hide(teach, v.background[y0:y1], near, v.rng if cfg.hidden_noise else None,  # type: ignore[index]
-                                  cfg.hidden_sample)
-            v.extractor.apply_region(teach, 0, y0, learning_rate=lr)
-            bg = v.extractor.background_region(0, y0, w, y1)   # the band's background moved a little
-            if bg is not None and v.background is not None:
-                v.background[y0:y1] = bg
+            if np.shares_memory(teach, work):  # no gain and no blur: a view of the image, which may be reused
+                teach = teach.copy()
+            bands.append((y0, y1, teach))
+
+        def run() -> None:
+            for y0, y1, teach in bands:
+                if protect is not None and protect[1] < y1 and protect[3] > y0 and last is not None:
+                    d = _disc(cfg.protect_px * scale)
+                    m = d.shape[0] // 2
+                    a0, a1 = max(0, y0 - m), min(h, y1 + m)
+                    near = cv2.dilate(last[a0:a1], d)[y0 - a0:y0 - a0 + (y1 - y0)] > 0
+                    if near.any():
+                        teach = _hide(teach, v.background[y0:y1], near, v.rng if cfg.hidden_noise else None,  # type: ignore[index]
+                                      cfg.hidden_sample)
+                v.extractor.apply_region(teach, 0, y0, learning_rate=lr)
+                bg = v.extractor.background_region(0, y0, w, y1)   # the band's background moved a little
+                if bg is not None and v.background is not None:
+                    v.background[y0:y1] = bg
+
+        return run
+
+    def finish_teaching(self, c: int | None = None) -> None:
+        """Run the background teaching that :meth:`apply_one` left for later (``defer_teaching``), for camera
+        ``c`` or all of them. It also runs by itself before that camera's next frame, so the models are
+        always taught before they are used; calling it early only moves the work off the mask's path."""
+        for v in (self._views if c is None else [self._views[c]]):
+            job, v.pending = v.pending, None
+            if job is not None:
+                job()
 
     def _teach_whole(self, v: _View, c: int, work: np.ndarray, feed: np.ndarray, rate: float, scale: float) -> None:
         """Selective update for extractors that only work on whole frames: every ``update_every`` frames."""
@@ -526,6 +559,8 @@ class Segmenter:
     def _apply_one(self, c: int, img: np.ndarray, hint: tuple[float, float, float, float] | None = None) -> np.ndarray:
         cfg = self.config
         v = self._views[c]
+        if v.pending is not None:  # the last frame's teaching, if nobody ran it yet
+            self.finish_teaching(c)
         work = self._to_work(c, img)
         w, h = v.work  # type: ignore[misc]
         scale = image_scale(w, h)
@@ -567,10 +602,12 @@ class Segmenter:
             v.stats["full"] += 1
             v.since_full = 0
 
-        # Learn slowly (from the frame with the player masked out), before this frame's mask replaces the last.
+        # Learn slowly (from the frame with the player's last mask masked out). The band job runs after this
+        # frame's mask and shadow pixels (which therefore see the background as it was before this frame).
+        job = None
         if selective and v.relight == 0:
             if v.regional:
-                self._teach_bands(v, c, work, rate, scale)
+                job = self._teach_bands(v, c, work, rate, scale)
             else:
                 self._teach_whole(v, c, work, feed, rate, scale)
         v.learned += 1
@@ -585,6 +622,11 @@ class Segmenter:
         v.last = full
         v.box = bounding_box(mask, (x0, y0))
         v.shadow = self._shadow_full(v, sh, mask, box, work) if cfg.shadow.cross_view else None
+        if job is not None:
+            if self.defer_teaching:
+                v.pending = job
+            else:
+                job()
         if v.work == v.size:
             return full > 127
         out = cv2.resize(full, v.size, interpolation=cv2.INTER_LINEAR) > 127  # type: ignore[arg-type]

@@ -470,18 +470,23 @@ def _serve(r: BinaryIO, w: BinaryIO) -> None:
             # process the same segmentation costs 44 ms of CPU a set with 2 OpenCV threads, 28 with one
             # (docs/performance.md, *Segmentation's CPU*).
             cv2.setNumThreads(1)
-        seg = Segmenter(Rig.model_validate_json(rig_json), config)
+        # the slow background update runs after each answer is sent: off the mask's path (latency)
+        seg = Segmenter(Rig.model_validate_json(rig_json), config, defer_teaching=True)
     except BaseException as exc:  # noqa: BLE001 - reported to the parent
         _send(w, ("err", _error_payload(exc)))
         return
     _send(w, ("ok", "ready"))
     cache: dict[Any, Any] = {}
+    late: BaseException | None = None  # a failure of the teaching after an answer: reported with the next one
     while True:
         try:
             msg = _recv(r)
         except EOFError:
             return
         try:
+            if late is not None:
+                late, exc = None, late
+                raise exc
             op = msg[0]
             if op == "apply":
                 for c, slot, ispec, mspec in msg[1]:
@@ -508,9 +513,14 @@ def _serve(r: BinaryIO, w: BinaryIO) -> None:
                 out = seg.path_counts(msg[1])
             else:
                 raise ValueError(f"unknown message {op!r}")
-            _send(w, ("ok", out))
         except BaseException as exc:  # noqa: BLE001 - reported to the parent, the worker goes on
             _send(w, ("err", _error_payload(exc)))
+            continue
+        _send(w, ("ok", out))
+        try:
+            seg.finish_teaching()  # while the parent carves and fits (the next frame would run it anyway)
+        except BaseException as exc:  # noqa: BLE001 - one answer per message: this goes with the next
+            late = exc
 
 
 def main() -> None:
