@@ -97,3 +97,45 @@ def test_the_tracker_starts_facing_the_way_the_arms_point_when_the_feet_say_noth
         assert right == 4
     else:
         assert right < 4  # without the arms' cue the left-right line's sign is a guess: some starts are backwards
+
+
+def test_the_top_of_the_head_is_found_within_the_top_voxel_whatever_the_grids_phase():
+    """``head_apex``: the highest voxel centre is up to a voxel below the top of a head by the grid's phase
+    alone (1-2 cm of stature at 20 mm voxels, and every limb length is a fraction of the stature); the top
+    layers' voxel counts place the top within the voxel."""
+    from bodypad.pipeline.fit.init import head_apex
+
+    v, R = 0.02, 0.1
+    worst_grid = worst_apex = 0.0
+    for phase in np.linspace(0.0, 0.95, 12):
+        ax = np.arange(-0.2, 0.2, v) + 0.5 * v
+        zs = np.arange(1.4, 1.8, v) + phase * v
+        X, Y, Z = np.meshgrid(ax, ax, zs, indexing="ij")
+        pts = np.stack([X.ravel(), Y.ravel(), Z.ravel()], 1)
+        top = 1.75
+        pts = pts[np.sum((pts - [0.0, 0.0, top - R]) ** 2, axis=1) <= R * R]  # a head of radius 10 cm, top 1.75
+        z = pts[:, 2]
+        top_z = float(z.max())
+        apex = head_apex(pts, z, top_z, np.ones(len(pts), bool), v)
+        worst_grid = max(worst_grid, top - top_z)
+        worst_apex = max(worst_apex, abs(apex - top))
+    assert worst_grid > 0.015  # the grid's phase alone puts the highest centre this far below the top
+    assert worst_apex < 0.006, worst_apex  # (here: 5.5 mm at worst, the highest centre 19.6 mm)
+
+
+def test_the_stature_to_the_voxel_is_the_floor_to_the_scalp():
+    """With ``stature_to_the_voxel`` the stature runs from half a voxel below the lowest centres to the top of
+    the head, less the hair; without it, between centres (a voxel short, as the paper's bounding box)."""
+    from .body import GRID
+
+    j = skeleton(left_arm=((-1, 0, 0), (-1, 0, 0)), right_arm=((1, 0, 0), (1, 0, 0)))
+    pts = occupancy(j).centres
+    z = pts[:, 2]
+    plain = initial_guess(pts, FitConfig())
+    to_voxel = initial_guess(pts, FitConfig(stature_to_the_voxel=True, hair_m=0.0), voxel_m=GRID.voxel_m)
+    assert plain is not None and to_voxel is not None
+    assert plain.stature == pytest.approx(float(z.max() - z.min()))
+    extent = float(z.max() - z.min()) + GRID.voxel_m  # the occupied cells' own extent
+    assert extent - 0.5 * GRID.voxel_m - 1e-9 <= to_voxel.stature <= extent + 0.5 * GRID.voxel_m + 1e-9
+    hair = initial_guess(pts, FitConfig(stature_to_the_voxel=True, hair_m=0.012), voxel_m=GRID.voxel_m)
+    assert hair.stature == pytest.approx(to_voxel.stature - 0.012)

@@ -250,3 +250,24 @@ def test_loose_sleeves_are_measured_so_that_hanging_arms_stay_on_the_body() -> N
             prior = tr.model.girth["elbow"]
             assert prior.learnt and prior.value > 0.023 * tr.model.stature + 0.02  # wider than the table by the clothes
     assert err[True] < 0.01 and err[False] > 0.02 and err["default"] < 0.01
+
+
+def test_one_knee_fitted_backwards_cannot_turn_the_body_round_but_a_back_bend_and_knee_do() -> None:
+    """The front/back votes: a knee held off its hip-foot line votes for the side it bends to (knees bend
+    forward). A knee *fitted* behind the leg (a leg lost in the phantom between the legs) votes backwards on
+    every frame; with the default flip level that vote alone must never swap left and right (it did on the
+    man's session at 35.5 s, and the body stayed mirrored for 4.5 s). Two cues together still do."""
+    tr, res = _run([skeleton(**_arms(1.0))] * 3)
+    assert res[-1][0].tracked
+    st = tr._state
+    joints = np.array(res[-1][0].joints, dtype=float)
+    lat = joints[J["left_hip"]] - joints[J["right_hip"]]
+    lat = lat / np.linalg.norm(lat)
+    fwd = np.cross(lat, [0.0, 0.0, 1.0])
+    bad = joints.copy()
+    bad[J["right_knee"]] -= 0.15 * fwd  # the right knee fitted 15 cm behind its leg
+    assert not any(tr._facing_vote(bad.copy(), lat, st) for _ in range(300))
+    assert st.facing < -9.0  # it did vote backwards, as often as it could
+    bent = bad.copy()
+    bent[J["neck"]] -= 0.3 * fwd  # and the spine leant backwards: two cues
+    assert any(tr._facing_vote(bent.copy(), lat, st) for _ in range(60))

@@ -126,7 +126,7 @@ class Tracker:
             self._state = st
         elif self._frame % self.config.recheck_every == 0:
             # beyond the paper: while the player stands upright, the upright-stance guess must agree with the track
-            g = initial_guess(pts, self.config, self.model, stature_tolerance=0.04)
+            g = initial_guess(pts, self.config, self.model, stature_tolerance=0.04, voxel_m=self.grid.voxel_m)
             if g is not None and np.linalg.norm(g.head - self._state.joints[J["head"]]) > self.config.recheck_distance_m:
                 log.debug("track disagrees with the upright stance by %.2f m: re-initialising",
                           float(np.linalg.norm(g.head - self._state.joints[J["head"]])))
@@ -167,7 +167,7 @@ class Tracker:
     # ------------------------------------------------------------ init
     def _initialise(self, pts: np.ndarray, t: float) -> _State | None:
         cfg = self.config
-        g = initial_guess(pts, cfg, self.model)
+        g = initial_guess(pts, cfg, self.model, voxel_m=self.grid.voxel_m)
         if g is None:
             return None
         if self.model is None or abs(self.model.stature - g.stature) > 0.1 * self.model.stature:
