@@ -255,7 +255,7 @@ def test_loose_sleeves_are_measured_so_that_hanging_arms_stay_on_the_body() -> N
 def test_one_knee_fitted_backwards_cannot_turn_the_body_round_but_a_back_bend_and_knee_do() -> None:
     """The front/back votes: a knee held off its hip-foot line votes for the side it bends to (knees bend
     forward). A knee *fitted* behind the leg (a leg lost in the phantom between the legs) votes backwards on
-    every frame; with the default flip level that vote alone must never swap left and right (it did on the
+    every frame; with the default weights that vote alone must never swap left and right (it did on the
     man's session at 35.5 s, and the body stayed mirrored for 4.5 s). Two cues together still do."""
     tr, res = _run([skeleton(**_arms(1.0))] * 3)
     assert res[-1][0].tracked
@@ -267,7 +267,8 @@ def test_one_knee_fitted_backwards_cannot_turn_the_body_round_but_a_back_bend_an
     bad = joints.copy()
     bad[J["right_knee"]] -= 0.15 * fwd  # the right knee fitted 15 cm behind its leg
     assert not any(tr._facing_vote(bad.copy(), lat, st) for _ in range(300))
-    assert st.facing < -9.0  # it did vote backwards, as often as it could
+    cfg = tr.config
+    assert st.facing < -0.95 * cfg.facing_knee_vote / (1 - cfg.facing_decay)  # it did vote backwards, all along
     bent = bad.copy()
     bent[J["neck"]] -= 0.3 * fwd  # and the spine leant backwards: two cues
     assert any(tr._facing_vote(bent.copy(), lat, st) for _ in range(60))

@@ -527,7 +527,7 @@ class Tracker:
                 off = knee - hip
                 bend = float((off - (off @ u) * u) @ fwd)
                 if abs(bend) > cfg.facing_knee_m:
-                    vote += 0.5 * float(np.sign(bend))
+                    vote += cfg.facing_knee_vote * float(np.sign(bend))
         st.facing = cfg.facing_decay * st.facing + vote
         if st.facing > -cfg.facing_flip_votes:
             return False
