@@ -138,7 +138,7 @@ class Pipeline:
         self.workers = int(workers) if workers is not None else default_workers(len(rig.cameras))
         self._pool: ThreadPoolExecutor | None = None
         self._pool_lock = threading.Lock()
-        self._submitted: deque[tuple[FrameSet, Any]] = deque()  # segment_submit's sets, oldest first
+        self._submitted: deque[tuple[FrameSet, float]] = deque()  # segment_submit's sets and times, oldest first
         self._collected_at = 0.0
 
     # --- the two halves ----------------------------------------------------------------------
@@ -160,22 +160,16 @@ class Pipeline:
         return 1
 
     def segment_submit(self, fs: FrameSet) -> None:
-        """Start segmenting ``fs`` and return (worker processes only; see :attr:`segments_ahead`); sets are
-        collected in the order submitted. Without worker processes the set is segmented here and now."""
-        submit = getattr(self.segmenter, "submit", None)
-        if callable(submit):
-            submit(list(fs.images))
-            self._submitted.append((fs, time.perf_counter()))
-        else:
-            self._submitted.append((fs, self.segment(fs)))
+        """Start segmenting ``fs`` in the worker processes and return; :meth:`segment_collect` gives the sets
+        back in the order submitted, at most :attr:`segments_ahead` of them in hand (only when that is > 1)."""
+        self.segmenter.submit(list(fs.images))
+        self._submitted.append((fs, time.perf_counter()))
 
     def segment_collect(self) -> Segmented:
         """The oldest submitted frame set, segmented (:meth:`segment`'s result, bit for bit). Its ``ms``:
         from when the set was submitted, or when the set before it was collected if later, to now (the
         time the workers were on it)."""
         fs, started = self._submitted.popleft()
-        if isinstance(started, Segmented):
-            return started
         masks = self.segmenter.collect()
         now = time.perf_counter()
         t0 = max(started, self._collected_at)

@@ -323,13 +323,13 @@ class ProcessSegmenter:
                 self._workers[k].reply()
             except BaseException as exc:  # noqa: BLE001 - re-raised below
                 error = error or exc
-        self.frame += 1
         if error is not None:
             raise error
         out: list[np.ndarray | None] = [None] * len(self.rig.cameras)
         for k in busy:
             for c, _, _, _ in jobs[k]:
                 out[c] = self._read(c, slot)
+        self.frame += 1
         return out
 
     def _read(self, c: int, slot: int) -> np.ndarray:

@@ -82,7 +82,7 @@ def head_apex(pts: np.ndarray, z: np.ndarray, top_z: float, top: np.ndarray, vox
     alone.
     """
     layer1 = top & (z >= top_z - 0.5 * voxel_m)
-    c, n1 = centroid(pts, layer1)
+    c, _ = centroid(pts, layer1)
     if c is None:
         return top_z
     near = xy_dist(pts, c) <= 0.15
