@@ -257,13 +257,11 @@ def test_hidden_pixels_are_taught_the_background_with_the_frames_flicker_and_noi
 @pytest.mark.parametrize("n", [1, 2, 3, 50, 51, 5497, 6348])
 def test_fast_medians_equal_numpy(n):
     """The segmenter's medians (gain, hidden pixels' noise) are numpy's to the bit, odd and even lengths."""
-    from bodypad.pipeline.segment import median_columns, median_of
+    from bodypad.pipeline.segment import median_of
 
     rng = np.random.default_rng(n)
     x = (rng.integers(1, 256, (n, 3)) / rng.integers(12, 256, (n, 3))).astype(np.float32)
     x[: n // 3, 1] = x[0, 1]  # ties
-    assert np.array_equal(median_columns(x), np.median(x, axis=0))
-    assert median_columns(x).dtype == np.float32
     for j in range(3):
         assert median_of(np.ascontiguousarray(x[:, j])) == np.median(x[:, j])
 

@@ -172,11 +172,6 @@ def median_of(x: np.ndarray) -> Any:
     return np.mean(p[h - 1:h + 1])
 
 
-def median_columns(x: np.ndarray) -> np.ndarray:
-    """``np.median(x, axis=0)`` of an (N, k) array with no NaN (see :func:`median_of`), column by column."""
-    return np.array([median_of(np.ascontiguousarray(x[:, j])) for j in range(x.shape[1])], x.dtype)
-
-
 @dataclass
 class _View:
     """Per-camera state of the segmenter (nothing in it is shared with another camera)."""
@@ -212,21 +207,36 @@ def _hide(image: np.ndarray, background: np.ndarray, hidden: np.ndarray, rng: np
     pixel's variance shrinks to MOG2's floor and the flicker there becomes
     foreground (a margin round a still player; docs/segmentation.md, *Long sessions*).
     """
+    # A channel at a time on flat pixel indices: numpy's boolean row selection and assignment on (N, 3) rows
+    # copy three values per row in an inner loop (~60 % of this function's time at 640 × 32); the values, the
+    # noise drawn and its order are those of the (N, 3) expressions, bit for bit (tests/segment/test_hide.py).
     out = image.copy()
+    nc = image.shape[-1]
+    flat = hidden.reshape(-1)
+    hid = np.flatnonzero(flat)
+    o = out.reshape(-1, nc)  # a view: ``out`` is a fresh C-ordered copy
+    bgp = background.reshape(-1, nc)
     if rng is None:
-        out[hidden] = background[hidden]
+        for k in range(nc):
+            o[hid, k] = bgp[:, k].take(hid)
         return out
-    seen = np.flatnonzero(~hidden.ravel())
-    bg_hidden = background[hidden].astype(np.float32)
-    if len(seen) >= 50:
-        seen = seen[::max(1, len(seen) // sample)]   # gather only the sample, not every visible pixel
-        i_s = image.reshape(-1, image.shape[-1])[seen].astype(np.float32)
-        b_s = background.reshape(-1, background.shape[-1])[seen].astype(np.float32)
-        ratio = median_columns(i_s / np.maximum(b_s, 1.0))
-        d = i_s - b_s * ratio
-        sd = 1.4826 * median_columns(np.abs(d - median_columns(d)))
-        bg_hidden = bg_hidden * ratio + rng.standard_normal(bg_hidden.shape, dtype=np.float32) * sd.astype(np.float32)
-    out[hidden] = np.clip(np.rint(bg_hidden), 0, 255).astype(np.uint8)
+    seen = np.flatnonzero(~flat)
+    if len(seen) < 50:
+        for k in range(nc):
+            o[hid, k] = np.clip(np.rint(bgp[:, k].take(hid).astype(np.float32)), 0, 255).astype(np.uint8)
+        return out
+    seen = seen[::max(1, len(seen) // sample)]   # gather only the sample, not every visible pixel
+    ip = image.reshape(-1, nc)
+    i_s = [ip[:, k].take(seen).astype(np.float32) for k in range(nc)]
+    b_s = [bgp[:, k].take(seen).astype(np.float32) for k in range(nc)]
+    ratio = np.array([median_of(i / np.maximum(b, 1.0)) for i, b in zip(i_s, b_s)], np.float32)
+    d = [i - b * r for i, b, r in zip(i_s, b_s, ratio)]
+    centre = np.array([median_of(x) for x in d], np.float32)
+    sd = (1.4826 * np.array([median_of(np.abs(x - m)) for x, m in zip(d, centre)], np.float32)).astype(np.float32)
+    noise = rng.standard_normal((len(hid), nc), dtype=np.float32)
+    for k in range(nc):
+        v = bgp[:, k].take(hid).astype(np.float32) * ratio[k] + noise[:, k] * sd[k]
+        o[hid, k] = np.clip(np.rint(v), 0, 255).astype(np.uint8)
     return out
 
 
