@@ -90,11 +90,16 @@ class Mog2Extractor:
         next(self._tiles(x0, y0, x0 + w, y0 + h), None)  # checks the region is on the grid (before its first tile)
         r0, q0 = y0 // t, x0 // t
         rows, cols = -(-h // t), -(-w // t)
-        todo = np.argwhere(tiles[:rows, :cols]) if tiles is not None else np.ndindex(rows, cols)
+        # Python ints (argwhere's rows are arrays, slow to index with), and MOG2 writes each tile's mask straight
+        # into its part of ``out`` (``fgmask``: OpenCV fills a view of the right size and type in place)
+        todo = np.argwhere(tiles[:rows, :cols]).tolist() if tiles is not None else np.ndindex(rows, cols)
         models = self._models
         for r, q in todo:
             y, x = r * t, q * t
-            out[y:y + t, x:x + t] = models[r0 + r][q0 + q].apply(image[y:y + t, x:x + t], learningRate=rate)
+            view = out[y:y + t, x:x + t]
+            got = models[r0 + r][q0 + q].apply(image[y:y + t, x:x + t], fgmask=view, learningRate=rate)
+            if got is not view:  # pragma: no cover - OpenCV made its own array after all
+                view[...] = got
         if rate > 0:
             if tiles is None:
                 self._bg_ok[r0:r0 + rows, q0:q0 + cols] = False  # type: ignore[index]
