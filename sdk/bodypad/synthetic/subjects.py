@@ -3,7 +3,12 @@
 Segment lengths and heights are fractions of stature H after Drillis &
 Contini / Winter (*Biomechanics and Motor Control of Human Movement*, fig.
 4.1): shoulder 0.818 H, hip joint 0.52 H, knee 0.285 H, ankle 0.039 H, upper
-arm 0.186 H, forearm 0.146 H, hand 0.108 H, foot 0.152 H. Girths (semi-axes
+arm 0.186 H, forearm 0.146 H, hand 0.108 H, foot 0.152 H — the table the
+fitter's body model starts from (``bodypad.pipeline.fit.model.PROPORTIONS``).
+No real player follows it: each subject has its own knee height (the leg's
+thigh / shank split; the hip height and so the stature stay) and arm segments,
+2–4 % off the table (measured cost on the fitter: docs/fitting.md, fifth
+session). Girths (semi-axes
 of the torso's cross-sections, limb radii) are fractions of H too, scaled by
 a per-subject ``girth`` factor; the broad man also wears loose clothing that
 adds to them. All lengths are metres.
@@ -38,6 +43,9 @@ class Subject:
     stature_m: float
     girth: float = 1.0
     shoulder_half_f: float = 0.105   # half the distance between the shoulder joint centres
+    knee_f: float = 0.285            # knee height standing (the thigh / shank split of the leg, whose length is fixed)
+    upper_arm_f: float = 0.186
+    forearm_f: float = 0.146
     hip_half_f: float = 0.052        # half the distance between the hip joint centres
     chest_half_width_f: float = 0.095
     chest_half_depth_f: float = 0.070
@@ -67,11 +75,11 @@ class Subject:
 
     @property
     def thigh_m(self) -> float:
-        return (0.52 - 0.285) * self.H
+        return (0.52 - self.knee_f) * self.H
 
     @property
     def shank_m(self) -> float:
-        return (0.285 - 0.039) * self.H
+        return (self.knee_f - 0.039) * self.H
 
     @property
     def torso_m(self) -> float:
@@ -90,11 +98,11 @@ class Subject:
 
     @property
     def upper_arm_m(self) -> float:
-        return 0.186 * self.H
+        return self.upper_arm_f * self.H
 
     @property
     def forearm_m(self) -> float:
-        return 0.146 * self.H
+        return self.forearm_f * self.H
 
     @property
     def hand_m(self) -> float:
@@ -116,6 +124,7 @@ SUBJECTS: dict[str, Subject] = {
     "woman": Subject(
         name="woman", stature_m=1.60, girth=0.94,
         shoulder_half_f=0.100, hip_half_f=0.056,
+        knee_f=0.293, upper_arm_f=0.180, forearm_f=0.141,  # longer shanks, shorter arms than the table
         chest_half_width_f=0.090, chest_half_depth_f=0.070,
         waist_half_width_f=0.080, waist_half_depth_f=0.060,
         hips_half_width_f=0.112, hips_half_depth_f=0.078,
@@ -128,6 +137,7 @@ SUBJECTS: dict[str, Subject] = {
     ),
     "man": Subject(
         name="man", stature_m=1.72, girth=1.0,
+        knee_f=0.278, upper_arm_f=0.192, forearm_f=0.151,  # longer thighs and arms than the table
         sleeves="short",
         colours={
             "skin": _SKIN_MID, "hair": (32, 36, 40),
@@ -138,6 +148,7 @@ SUBJECTS: dict[str, Subject] = {
     "broad_man": Subject(
         name="broad_man", stature_m=1.85, girth=1.18,
         shoulder_half_f=0.110, hip_half_f=0.054,
+        knee_f=0.281, upper_arm_f=0.181, forearm_f=0.151,  # a short upper arm, a long forearm
         chest_half_width_f=0.096, chest_half_depth_f=0.072,
         waist_half_width_f=0.090, waist_half_depth_f=0.070,
         hips_half_width_f=0.098, hips_half_depth_f=0.068,
