@@ -1,5 +1,5 @@
 """The reliability scene's Y-pose (woman, 240 x 180, 30 mm) with the stature measured to the voxel: the left
-forearm dives into the hull's phantom (docs/fitting.md, fifth session). Draws frames 367 and 368: hull voxels
+forearm dives into the hull's phantom (docs/fitting.md, fifth session). Draws frames 367 and 370: hull voxels
 (grey: unlabelled, colours: labelled parts) seen from the side (x-z; she faces +x) and the front (y-z), the true skeleton
 green, the fitted one red, the left hand circled. Usage: python docs/ypose_phantom_picture.py [OUT.png]
 """
@@ -16,13 +16,10 @@ from bodypad.models.skeleton import JOINT_INDEX as J
 from bodypad.pipeline.run import Pipeline
 from bodypad.plugins import make_plugin_manager
 from bodypad.synthetic import World
+from bodypad.view.skeleton import EDGES, PALETTE
 from tests.reliability.scenes import SIZE, VOXEL_M, phases
 
-FRAMES = (367, 368)
-BONES = [("head", "neck"), ("neck", "pelvis"), ("neck", "left_shoulder"), ("left_shoulder", "left_elbow"),
-         ("left_elbow", "left_hand"), ("neck", "right_shoulder"), ("right_shoulder", "right_elbow"),
-         ("right_elbow", "right_hand"), ("pelvis", "left_hip"), ("left_hip", "left_knee"), ("left_knee", "left_foot"),
-         ("pelvis", "right_hip"), ("right_hip", "right_knee"), ("right_knee", "right_foot")]
+FRAMES = (367, 370)
 
 
 def main(out: str) -> None:
@@ -53,13 +50,13 @@ def draw(frame, pts, labels, fitted, true, scale=210):
             return int((p[ax] - c[ax] + 0.8) * scale), int((2.0 - p[2]) * scale)
 
         for q, lab in zip(pts, labels):
-            col = (150, 150, 150) if lab < 0 else tuple(int(x) for x in (np.array([37, 97, 157]) * (lab + 1) % 200 + 40))
+            col = (150, 150, 150) if lab < 0 else tuple(int(x) for x in PALETTE[lab % len(PALETTE)])
             cv2.circle(img, px(q), 2, col, -1)
         for jj, col in ((true, (0, 160, 0)), (fitted, (0, 0, 255))):
             if not np.all(np.isfinite(jj)):
                 continue
-            for a, b in BONES:
-                cv2.line(img, px(jj[J[a]]), px(jj[J[b]]), col, 2)
+            for a, b in EDGES:
+                cv2.line(img, px(jj[a]), px(jj[b]), col, 2)
             cv2.circle(img, px(jj[J["left_hand"]]), 6, col, 2)
         cv2.putText(img, f"frame {frame} {name}", (8, 22), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1)
         panels.append(img)

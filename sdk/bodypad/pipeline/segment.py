@@ -216,14 +216,10 @@ def _hide(image: np.ndarray, background: np.ndarray, hidden: np.ndarray, rng: np
     hid = np.flatnonzero(flat)
     o = out.reshape(-1, nc)  # a view: ``out`` is a fresh C-ordered copy
     bgp = background.reshape(-1, nc)
-    if rng is None:
+    seen = np.flatnonzero(~flat) if rng is not None else None
+    if seen is None or len(seen) < 50:  # the bare background (too few visible pixels to measure the frame by)
         for k in range(nc):
             o[hid, k] = bgp[:, k].take(hid)
-        return out
-    seen = np.flatnonzero(~flat)
-    if len(seen) < 50:
-        for k in range(nc):
-            o[hid, k] = np.clip(np.rint(bgp[:, k].take(hid).astype(np.float32)), 0, 255).astype(np.uint8)
         return out
     seen = seen[::max(1, len(seen) // sample)]   # gather only the sample, not every visible pixel
     ip = image.reshape(-1, nc)
