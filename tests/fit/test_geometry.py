@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_cylinder, in_sphere, kmeans2, line_fit_2d,
+from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, dot_rows, in_cylinder, in_sphere, kmeans2, line_fit_2d,
                                             in_cube, median, offsets, percentile, row_sum, sq_dist, sq_norms, take_rows, unit,
                                             xy_dist)
 from bodypad.models.skeleton import JOINT_INDEX as J
@@ -41,18 +41,22 @@ def test_column_kernels_equal_the_plain_row_expressions_bit_for_bit() -> None:
         assert np.array_equal(in_sphere(pts, c, r), dd <= r * r)
         assert np.array_equal(xy_dist(pts, c), np.linalg.norm(pts[:, :2] - c[:2], axis=1))
         assert np.array_equal(in_cube(pts, c, r), np.all(np.abs(pts - c) <= r, axis=1))
+        # a row's dot product is (x·v₀ + y·v₁) + z·v₂, not BLAS's d @ v (whose order and fused multiply-adds
+        # the compiled kernels could not reproduce: tests/fit/test_compiled.py)
+        dot = (d[:, 0] * axis[0] + d[:, 1] * axis[1]) + d[:, 2] * axis[2]
+        assert np.array_equal(dot_rows(d, axis), dot) and np.allclose(dot, d @ axis)
         s, r2 = axis_coords(pts, c, axis)
-        assert np.array_equal(s, d @ axis) and np.array_equal(r2, dd - (d @ axis) ** 2)
+        assert np.array_equal(s, dot) and np.array_equal(r2, dd - dot ** 2)
         ab = b - c
-        t = np.clip((d @ ab) / float(ab @ ab), 0.0, 1.0)
-        assert np.array_equal(segment_dist2(pts, c, b), dd - 2 * t * (d @ ab) + t * t * float(ab @ ab))
+        dab = (d[:, 0] * ab[0] + d[:, 1] * ab[1]) + d[:, 2] * ab[2]
+        t = np.clip(dab / float(ab @ ab), 0.0, 1.0)
+        assert np.array_equal(segment_dist2(pts, c, b), dd - 2 * t * dab + t * t * float(ab @ ab))
         assert np.array_equal(segment_dist2(pts, c, c), dd)
         mask = dd <= r * r
         assert np.array_equal(take_rows(pts, mask), pts[mask])
-        # a row's mat-vec product does not depend on the other rows (the head column's query on a Nearby
-        # subset relies on it); a single row goes another way in numpy (as a dot product) and may differ
-        if mask.sum() >= 2:
-            assert np.array_equal((d @ axis)[mask], offsets(pts[mask], c) @ axis)
+        # a row's dot product does not depend on the other rows (the head column's query on a Nearby subset
+        # relies on it)
+        assert np.array_equal(dot_rows(d, axis)[mask], dot_rows(offsets(pts[mask], c), axis))
         if mask.any():
             assert np.array_equal(centroid(pts, mask)[0], pts[mask].mean(axis=0))
             assert np.array_equal(row_sum(pts[mask][:, :2].copy()), np.add.reduce(pts[mask][:, :2], axis=0))

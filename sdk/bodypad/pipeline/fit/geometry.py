@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 __all__ = [
-    "offsets", "sq_norms", "sq_dist", "xy_dist", "in_cube", "take_rows", "row_sum", "median", "percentile", "cross3", "Nearby", "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords",
+    "offsets", "dot_rows", "sq_norms", "sq_dist", "xy_dist", "in_cube", "take_rows", "row_sum", "median", "percentile", "cross3", "Nearby", "unit", "in_sphere", "in_cylinder", "centroid", "axis_coords",
     "line_fit_2d", "kmeans2", "project_onto_plane", "perpendicular_in_plane", "angle_deg",
 ]
 
@@ -31,6 +31,23 @@ def offsets(pts: np.ndarray, origin: np.ndarray) -> np.ndarray:
     for k in range(3):
         np.subtract(pts[:, k], origin[k], out=d[:, k])
     return d
+
+
+def dot_rows(d: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """(M,) ``d[i] · v`` of (M, 3) ``d`` and (3,) ``v``, as ``(x·v₀ + y·v₁) + z·v₂`` a column at a time.
+
+    The fitter's row dot products are defined this way rather than as ``d @ v``: BLAS's mat-vec product
+    adds a row's three products in an order (and with fused multiply-adds) of its own that changes with
+    the number of rows and the build, which the compiled kernels (``fit.compiled``) could not reproduce;
+    this order they do, bit for bit.
+    """
+    v0, v1, v2 = float(v[0]), float(v[1]), float(v[2])
+    out = d[:, 0] * v0
+    y = d[:, 1] * v1
+    out += y
+    np.multiply(d[:, 2], v2, out=y)
+    out += y
+    return out
 
 
 def _sq3(x: np.ndarray, y: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -173,7 +190,7 @@ def in_sphere(pts: np.ndarray, centre: np.ndarray, radius: float) -> np.ndarray:
 def axis_coords(pts: np.ndarray, origin: np.ndarray, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Coordinates along a unit ``axis`` from ``origin``: (M,) along, (M,) squared distance from the axis."""
     d = offsets(pts, origin)
-    s = d @ axis
+    s = dot_rows(d, axis)
     r2 = sq_norms(d)
     r2 -= s * s
     return s, r2

@@ -10,11 +10,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import (axis_coords, centroid, in_sphere, kmeans2, offsets, project_onto_plane,
+from bodypad.pipeline.fit.geometry import (axis_coords, centroid, dot_rows, in_cube, in_sphere, kmeans2, offsets, project_onto_plane,
                                             sq_dist, sq_norms, take_rows, unit)
 from bodypad.pipeline.fit.geometry import percentile as percentile_  # two functions have an argument "percentile"
 
-__all__ = ["segment_dist2", "assign_to_limbs", "init_shoulder", "kmeans_roots", "validate_roots", "outer_edge_shift",
+__all__ = ["Kernels", "NUMPY", "segment_dist2", "assign_to_limbs", "init_shoulder", "kmeans_roots", "validate_roots", "outer_edge_shift",
            "cross_section_radius", "slab_offset", "LimbFit", "fit_limb", "two_bone", "extremity", "takes_retry"]
 
 
@@ -31,7 +31,7 @@ def segment_dist2(pts: np.ndarray, a: np.ndarray, b: np.ndarray, *, from_a: list
         from_a.append(out.copy())
     if l2 < 1e-12:
         return out
-    s = d @ ab
+    s = dot_rows(d, ab)
     t = s / l2
     np.maximum(t, 0.0, out=t)  # np.clip(t, 0, 1), without its wrapper
     np.minimum(t, 1.0, out=t)
@@ -155,12 +155,127 @@ def _ball(pts: np.ndarray, pool: np.ndarray | None, centre: np.ndarray, radius: 
     return m if pool is None else m & pool
 
 
+class Kernels:
+    """The limb step's per-voxel loops, as numpy: the definition.
+
+    :func:`fit_limb` and the tracker's limb step call these, never the numpy expressions directly, so that
+    :class:`bodypad.pipeline.fit.compiled.CompiledKernels` (the same loops compiled, the same bits) can stand
+    in for them (``fit.kernels``). ``pts`` (N, 3) float64 voxel centres; ``pool`` (N,) bool or None (all).
+    """
+
+    name = "numpy"
+
+    @staticmethod
+    def ball_centroid(pts: np.ndarray, pool: np.ndarray | None, centre: np.ndarray,
+                      radius: float) -> tuple[np.ndarray | None, int]:
+        """Centroid and count of the ``pool`` voxels within ``radius`` of ``centre``; (None, 0) when none."""
+        return centroid(pts, _ball(pts, pool, centre, radius))
+
+    @staticmethod
+    def sphere_steps(pts: np.ndarray, root: np.ndarray, r_out: np.ndarray,
+                     prev_dirs: tuple[np.ndarray, np.ndarray] | None, *, paper: bool, L1: float, L2: float,
+                     R1: float, R2: float, offset: float, sphere_margin: float, refine_fraction: float,
+                     refine_iterations: int, end_sphere: bool, mid_recentre: float) -> tuple:
+        """:func:`fit_limb`'s sphere steps (``_sphere_steps``): ``(mid, end, d_lo, n_mid, n_end, upper, pool)``."""
+        return _sphere_steps(pts, root, r_out, prev_dirs, paper=paper, L1=L1, L2=L2, R1=R1, R2=R2, offset=offset,
+                             sphere_margin=sphere_margin, refine_fraction=refine_fraction,
+                             refine_iterations=refine_iterations, end_sphere=end_sphere, mid_recentre=mid_recentre,
+                             kern=NUMPY)
+
+    @staticmethod
+    def seg_mask(pts: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float,
+                 pool: np.ndarray | None = None) -> np.ndarray:
+        """(N,) bool: the ``pool`` voxels within ``radius`` of the segment a→b."""
+        m = segment_dist2(pts, a, b) <= radius * radius
+        return m if pool is None else pool & m
+
+    @staticmethod
+    def assign_to_limbs(pts: np.ndarray, chains: list[np.ndarray], *,
+                        root_d2: list | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """:func:`assign_to_limbs`."""
+        return assign_to_limbs(pts, chains, root_d2=root_d2)
+
+    @staticmethod
+    def extremity(pts: np.ndarray, pool: np.ndarray | None, origin: np.ndarray, direction: np.ndarray, *,
+                  radius: float, max_reach: float, min_voxels: int = 3) -> float | None:
+        """:func:`extremity` of the ``pool`` voxels."""
+        return extremity(pts if pool is None else take_rows(pts, pool), origin, direction, radius=radius,
+                         max_reach=max_reach, min_voxels=min_voxels)
+
+    @staticmethod
+    def outer_edge_shift(pts: np.ndarray, joint: np.ndarray, outward: np.ndarray, radius: float, *, pad: float,
+                         reach: float = 2.0, percentile: float = 95.0,
+                         limits: tuple[float, float] = (-0.02, 0.05)) -> float:
+        """:func:`outer_edge_shift`."""
+        return outer_edge_shift(pts, joint, outward, radius, pad=pad, reach=reach, percentile=percentile,
+                                limits=limits)
+
+    @staticmethod
+    def slab_offset(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, radius: float, *,
+                    along: tuple[float, float] = (-1.5, 0.0), reach: float = 2.5, min_voxels: int = 5) -> np.ndarray:
+        """:func:`slab_offset`."""
+        return slab_offset(pts, joint, bone, radius, along=along, reach=reach, min_voxels=min_voxels)
+
+    @staticmethod
+    def cross_section_radius(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, outward: np.ndarray,
+                             prior: float, *, pad: float, along: tuple[float, float] = (-1.5, 0.0),
+                             percentile: float = 95.0, min_voxels: int = 8) -> float | None:
+        """:func:`cross_section_radius`."""
+        return cross_section_radius(pts, joint, bone, outward, prior, pad=pad, along=along, percentile=percentile,
+                                    min_voxels=min_voxels)
+
+    # --- the torso's (METHOD §5.1, §5.3): whole-hull passes, a few a frame
+
+    @staticmethod
+    def cube_centroid(pts: np.ndarray, centre: np.ndarray, half: float) -> tuple[np.ndarray | None, int]:
+        """Centroid and count of the voxels in the cube of half side ``half`` at ``centre``."""
+        return centroid(pts, in_cube(pts, centre, half))
+
+    @staticmethod
+    def cylinder_centroid(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis: np.ndarray, length: float,
+                          radius: float, d: np.ndarray | None = None,
+                          dd: np.ndarray | None = None) -> tuple[np.ndarray | None, int]:
+        """Centroid and count of the ``free`` voxels in the cylinder from ``neck`` along unit ``axis``
+        (0 ≤ s ≤ ``length``, within ``radius`` of it). ``d``, ``dd``: ``pts − neck`` and its squared norms,
+        when already computed (the same values)."""
+        if d is None or dd is None:
+            d = offsets(pts, neck)
+            dd = sq_norms(d)
+        s = dot_rows(d, axis)
+        r2 = dd - s * s
+        return centroid(pts, free & (s >= 0) & (s <= length) & (r2 <= radius * radius))
+
+    @staticmethod
+    def cylinder_halves(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis: np.ndarray, length: float,
+                        radius: float, d: np.ndarray | None = None,
+                        dd: np.ndarray | None = None) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """The centroids of that cylinder's upper half (0 ≤ s ≤ length/2) and lower half (length/2 < s ≤
+        length), None where a half holds no voxel."""
+        if d is None or dd is None:
+            d = offsets(pts, neck)
+            dd = sq_norms(d)
+        s = dot_rows(d, axis)
+        r2 = dd - s * s
+        inside = free & (r2 <= radius * radius)
+        up, _ = centroid(pts, inside & (s >= 0) & (s <= 0.5 * length))
+        lo, _ = centroid(pts, inside & (s > 0.5 * length) & (s <= length))
+        return up, lo
+
+    @staticmethod
+    def point_seg_dist2(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+        """Squared distance of one point (3,) to the segment a→b: :func:`segment_dist2` of that row."""
+        return float(segment_dist2(p[None, :], a, b)[0])
+
+
+NUMPY = Kernels()
+
+
 def _grow_centroid(pts: np.ndarray, mask: np.ndarray | None, centre: np.ndarray, radius: float,
-                   max_radius: float) -> tuple[np.ndarray, int]:
+                   max_radius: float, kern: Kernels = NUMPY) -> tuple[np.ndarray, int]:
     """Centroid of ``mask`` voxels in a sphere at ``centre``, growing the radius until some are found."""
     r = radius
     while r <= max_radius:
-        c, n = centroid(pts, _ball(pts, mask, centre, r))
+        c, n = kern.ball_centroid(pts, mask, centre, r)
         if c is not None:
             return c, n
         r *= 1.5
@@ -169,18 +284,18 @@ def _grow_centroid(pts: np.ndarray, mask: np.ndarray | None, centre: np.ndarray,
 
 def _segment(pts: np.ndarray, pool: np.ndarray | None, root: np.ndarray, capture_c: np.ndarray,
              capture_r: float, length: float, fallback: np.ndarray, *, refine_r: float,
-             refine_iterations: int) -> tuple[np.ndarray, int]:
+             refine_iterations: int, kern: Kernels = NUMPY) -> tuple[np.ndarray, int]:
     """Direction of one segment from ``root``: a capture sphere's centroid, then spheres at mid-segment.
 
     ``pool``: the voxels it may use (None: all).
     Returns the unit direction (3,) and the voxel count of the last sphere.
     """
-    c, n = centroid(pts, _ball(pts, pool, capture_c, capture_r))
+    c, n = kern.ball_centroid(pts, pool, capture_c, capture_r)
     if c is None:
         return fallback, 0
     d = unit(c - root, fallback=fallback)
     for _ in range(refine_iterations):
-        c2, n2 = centroid(pts, _ball(pts, pool, root + d * (0.5 * length), refine_r))
+        c2, n2 = kern.ball_centroid(pts, pool, root + d * (0.5 * length), refine_r)
         if c2 is None:
             break
         d, n = unit(c2 - root, fallback=d), n2
@@ -192,7 +307,7 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
              prev_dirs: tuple[np.ndarray, np.ndarray] | None, mode: str = "tracked",
              sphere_margin: float = 1.3, refine_fraction: float = 0.35, refine_iterations: int = 2,
              end_sphere: bool = False, mid_recentre: float = 0.0, end_offset: float | None = None,
-             extremity_radius: float = 0.07) -> LimbFit:
+             extremity_radius: float = 0.07, kern: Kernels = NUMPY) -> LimbFit:
     """The sphere steps of METHOD §5.4 for one limb (arm or leg).
 
     ``pts`` (N, 3): the voxels this limb may use (the returned masks index
@@ -220,8 +335,29 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
     if mode == "best":
         return _fit_limb_best(pts, root, r_out, L1=L1, L2=L2, R1=R1, R2=R2, offset=offset, prev_dirs=prev_dirs,
                               sphere_margin=sphere_margin, refine_fraction=refine_fraction,
-                              refine_iterations=refine_iterations)
-    first = mode == "paper" or prev_dirs is None
+                              refine_iterations=refine_iterations, kern=kern)
+    mid, end, d_lo, n_mid, n_end, upper, pool = kern.sphere_steps(
+        pts, root, r_out, prev_dirs, paper=mode == "paper", L1=L1, L2=L2, R1=R1, R2=R2, offset=offset,
+        sphere_margin=sphere_margin, refine_fraction=refine_fraction, refine_iterations=refine_iterations,
+        end_sphere=end_sphere, mid_recentre=mid_recentre)
+    if end_offset is not None:
+        # beyond the paper: the end from the extremity of the segment's voxels (the fingertips, the sole)
+        # less the hand length / ankle height, then both joints by two-bone IK with the lengths held
+        tip = kern.extremity(pts, pool, mid, d_lo, radius=extremity_radius, max_reach=L2 + end_offset + 0.1)
+        if tip is not None and 0.6 * L2 <= tip - end_offset <= 1.3 * L2:
+            mid, end = two_bone(root, mid + d_lo * (tip - end_offset), mid, L1, L2)
+    lower = kern.seg_mask(pts, mid, end, 1.8 * R2, pool)
+    return LimbFit(mid, end, n_mid, n_end, upper, lower)
+
+
+def _sphere_steps(pts: np.ndarray, root: np.ndarray, r_out: np.ndarray,
+                  prev_dirs: tuple[np.ndarray, np.ndarray] | None, *, paper: bool, L1: float, L2: float, R1: float,
+                  R2: float, offset: float, sphere_margin: float, refine_fraction: float, refine_iterations: int,
+                  end_sphere: bool, mid_recentre: float, kern: Kernels) -> tuple:
+    """:func:`fit_limb`'s sphere steps (modes "paper" and "tracked"), up to the end joint: ``(mid, end, d_lo,
+    n_mid, n_end, upper, pool)`` — the joints (3,), the lower bone's unit direction, the last spheres' voxel
+    counts, the upper segment's mask and the voxels off it (``~upper``)."""
+    first = paper or prev_dirs is None
     if first:
         c1, rad1 = root + r_out * offset, L1
         fb1 = r_out
@@ -229,42 +365,35 @@ def fit_limb(pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray, *,
         c1, rad1 = root + prev_dirs[0] * (0.5 * L1), sphere_margin * 0.5 * L1
         fb1 = prev_dirs[0]
     d_up, n1 = _segment(pts, None, root, c1, rad1, L1, fb1, refine_r=refine_fraction * L1,
-                        refine_iterations=refine_iterations)
+                        refine_iterations=refine_iterations, kern=kern)
     mid = root + d_up * L1
     n_mid = n1
     if end_sphere or mid_recentre > 0:
         r = R1 if end_sphere else mid_recentre * R1
-        mid_c, n_mid = _grow_centroid(pts, None, mid, r, 3 * r)
+        mid_c, n_mid = _grow_centroid(pts, None, mid, r, 3 * r, kern)
         d_up = unit(mid_c - root, fallback=d_up)
         mid = root + d_up * L1
-    upper = _seg_mask(pts, root, mid, 1.8 * R1)
+    upper = kern.seg_mask(pts, root, mid, 1.8 * R1)
     pool = ~upper
     if first:
-        c2, rad2 = mid + d_up * (L1 - R2 if mode == "paper" else 0.5 * L2), 0.5 * L2 * (1.0 if mode == "paper" else sphere_margin)
+        c2, rad2 = mid + d_up * (L1 - R2 if paper else 0.5 * L2), 0.5 * L2 * (1.0 if paper else sphere_margin)
         fb2 = d_up
     else:
         c2, rad2 = mid + prev_dirs[1] * (0.5 * L2), sphere_margin * 0.5 * L2
         fb2 = prev_dirs[1]
     d_lo, n_end = _segment(pts, pool, mid, c2, rad2, L2, fb2, refine_r=refine_fraction * L2,
-                           refine_iterations=refine_iterations)
+                           refine_iterations=refine_iterations, kern=kern)
     end = mid + d_lo * L2
     if end_sphere:
-        end_c, n_end = _grow_centroid(pts, pool, end, R2, 3 * R2)
+        end_c, n_end = _grow_centroid(pts, pool, end, R2, 3 * R2, kern)
         d_lo = unit(end_c - mid, fallback=d_lo)
         end = mid + d_lo * L2
-    if end_offset is not None:
-        # beyond the paper: the end from the extremity of the segment's voxels (the fingertips, the sole)
-        # less the hand length / ankle height, then both joints by two-bone IK with the lengths held
-        tip = extremity(take_rows(pts, pool), mid, d_lo, radius=extremity_radius, max_reach=L2 + end_offset + 0.1)
-        if tip is not None and 0.6 * L2 <= tip - end_offset <= 1.3 * L2:
-            mid, end = two_bone(root, mid + d_lo * (tip - end_offset), mid, L1, L2)
-    lower = pool & _seg_mask(pts, mid, end, 1.8 * R2)
-    return LimbFit(mid, end, n_mid, n_end, upper, lower)
+    return mid, end, d_lo, n_mid, n_end, upper, pool
 
 
 def _fit_limb_best(pts: np.ndarray, root: np.ndarray, r_out: np.ndarray, *, L1: float, L2: float, R1: float,
                    R2: float, offset: float, prev_dirs: tuple[np.ndarray, np.ndarray] | None, sphere_margin: float,
-                   refine_fraction: float, refine_iterations: int) -> LimbFit:
+                   refine_fraction: float, refine_iterations: int, kern: Kernels = NUMPY) -> LimbFit:
     """Mode "best" of :func:`fit_limb` (beyond the paper): several hypotheses, the best-supported chain kept.
 
     Upper segment: the paper's sphere, the tracked sphere (along last
@@ -287,7 +416,7 @@ def _fit_limb_best(pts: np.ndarray, root: np.ndarray, r_out: np.ndarray, *, L1: 
     r1s, r2s = (1.8 * R1) ** 2, (1.8 * R2) ** 2
     for c1, rad1, fb1 in ups:
         d_up, n_mid = _segment(pts, None, root, c1, rad1, L1, fb1, refine_r=refine_fraction * L1,
-                               refine_iterations=refine_iterations)
+                               refine_iterations=refine_iterations, kern=kern)
         mid = root + d_up * L1
         upper = segment_dist2(pts, root, mid) <= r1s
         pool = ~upper
@@ -304,7 +433,7 @@ def _fit_limb_best(pts: np.ndarray, root: np.ndarray, r_out: np.ndarray, *, L1: 
             los.append((mid + fdir * (0.5 * L2), sphere_margin * 0.5 * L2, fdir))
         for c2, rad2, fb2 in los:
             d_lo, n_end = _segment(pts, pool, mid, c2, rad2, L2, fb2, refine_r=refine_fraction * L2,
-                                   refine_iterations=refine_iterations)
+                                   refine_iterations=refine_iterations, kern=kern)
             end = mid + d_lo * L2
             lower = pool & (segment_dist2(pts, mid, end) <= r2s)
             score = int(upper.sum() + lower.sum())
@@ -380,7 +509,7 @@ def outer_edge_shift(pts: np.ndarray, joint: np.ndarray, outward: np.ndarray, ra
     m = in_sphere(pts, joint, reach * radius)
     if int(m.sum()) < 5:
         return 0.0
-    u = (take_rows(pts, m) - joint) @ outward
+    u = dot_rows(offsets(take_rows(pts, m), joint), outward)
     return min(max(percentile_(u, percentile) + pad - radius, limits[0]), limits[1])  # np.clip of a float
 
 
@@ -405,7 +534,7 @@ def cross_section_radius(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, o
     d, m = _section(pts, joint, bone, prior, along, 2.5)
     if int(m.sum()) < min_voxels:
         return None
-    u = take_rows(d, m) @ outward
+    u = dot_rows(take_rows(d, m), outward)
     lo, hi = percentile_(u, 100.0 - percentile), percentile_(u, percentile)
     return float(0.5 * (hi - lo) + pad)
 
@@ -432,10 +561,7 @@ def _section(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, radius: float
     """Offsets (N, 3) of ``pts`` from ``joint`` and the mask of those whose position along unit ``bone`` lies
     within ``along`` × ``radius`` and within ``reach`` × ``radius`` of the bone's line (a limb's cross-section)."""
     d = offsets(pts, joint)
-    s = d @ bone
+    s = dot_rows(d, bone)
     r2 = sq_norms(d) - s * s
     return d, (s >= along[0] * radius) & (s <= along[1] * radius) & (r2 <= (reach * radius) ** 2)
 
-
-def _seg_mask(pts: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
-    return segment_dist2(pts, a, b) <= radius * radius

@@ -10,10 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, in_cube, in_sphere, line_fit_2d,
+from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, dot_rows, in_cube, in_sphere, line_fit_2d,
                                             median, offsets, sq_norms, take_rows, unit)
 from bodypad.pipeline.fit.geometry import percentile as percentile_  # anchor_head_top has an argument "percentile"
-from bodypad.pipeline.fit.limbs import segment_dist2
+from bodypad.pipeline.fit.limbs import NUMPY, Kernels, segment_dist2
 
 __all__ = [
     "mean_shift_cube", "track_head", "validate_head", "head_top_reach", "anchor_head_top", "refine_neck",
@@ -22,16 +22,16 @@ __all__ = [
 
 
 def mean_shift_cube(pts: np.ndarray, centre: np.ndarray, half: float, *, iterations: int = 5,
-                    tol: float = 1e-3) -> tuple[np.ndarray, int]:
+                    tol: float = 1e-3, kern: Kernels = NUMPY) -> tuple[np.ndarray, int]:
     """Move a cube (half side ``half``) to the centre of mass of the voxels inside it (METHOD §5.1).
 
-    Returns the new centre (3,) and how many voxels the cube held at the end.
+    Returns the new centre (3,) and how many voxels the cube held at the end. ``kern``: the per-voxel
+    loops (:class:`~bodypad.pipeline.fit.limbs.Kernels`, or their compiled twin: the same bits).
     """
     c = np.asarray(centre, dtype=np.float64).copy()
     n = 0
     for _ in range(iterations):
-        m = in_cube(pts, c, half)
-        new, n = centroid(pts, m)
+        new, n = kern.cube_centroid(pts, c, half)
         if new is None:
             break
         shift = float(np.linalg.norm(new - c))
@@ -163,13 +163,14 @@ def neck_coords(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray | None 
         dd = sq_norms(d)
     if axis_down is None:
         return NeckCoords(d, dd)
-    s = d @ axis_down
+    s = dot_rows(d, axis_down)
     return NeckCoords(d, dd, s, dd - s * s)
 
 
 def refine_torso_axis(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down: np.ndarray,
                       length: float, radius: float, *, iterations: int = 6,
-                      tol_rad: float = 0.005, coords: NeckCoords | None = None) -> tuple[np.ndarray, int]:
+                      tol_rad: float = 0.005, coords: NeckCoords | None = None,
+                      kern: Kernels = NUMPY) -> tuple[np.ndarray, int]:
     """Turn the torso cylinder about its neck cap onto the centre of mass C_t (METHOD §5.3).
 
     ``axis_down`` (3,) unit vector neck → pelvis. Repeats until the axis
@@ -179,12 +180,12 @@ def refine_torso_axis(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_
     """
     a = unit(axis_down)
     n = 0
-    base = neck_coords(pts, neck) if coords is None else coords
+    d, dd = (None, None) if coords is None else (coords.d, coords.dd)
+    if d is None and kern is NUMPY:
+        base = neck_coords(pts, neck)
+        d, dd = base.d, base.dd
     for _ in range(iterations):
-        c = neck_coords(pts, neck, a, like=base)
-        s, r2 = c.s, c.r2
-        m = free & (s >= 0) & (s <= length) & (r2 <= radius * radius)
-        ct, n = centroid(pts, m)
+        ct, n = kern.cylinder_centroid(pts, free, neck, a, length, radius, d, dd)
         if ct is None:
             break
         new = unit(ct - neck, fallback=a)
@@ -197,7 +198,7 @@ def refine_torso_axis(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_
 
 def centre_torso_line(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down: np.ndarray,
                       length: float, radius: float, *, iterations: int = 2,
-                      coords: NeckCoords | None = None) -> tuple[np.ndarray, np.ndarray]:
+                      coords: NeckCoords | None = None, kern: Kernels = NUMPY) -> tuple[np.ndarray, np.ndarray]:
     """Move the torso's axis onto the line through its upper and lower halves' centroids (beyond the paper).
 
     The paper turns the cylinder about the neck (:func:`refine_torso_axis`), so a neck placed off the trunk's
@@ -209,10 +210,7 @@ def centre_torso_line(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_
     """
     a = unit(axis_down)
     for _ in range(iterations):
-        c = neck_coords(pts, neck, a, like=coords)
-        inside = free & (c.r2 <= radius * radius)
-        up, _ = centroid(pts, inside & (c.s >= 0) & (c.s <= 0.5 * length))
-        lo, _ = centroid(pts, inside & (c.s > 0.5 * length) & (c.s <= length))
+        up, lo = kern.cylinder_halves(pts, free, neck, a, length, radius, *((coords.d, coords.dd) if coords else ()))
         if up is None or lo is None:
             break
         a = unit(lo - up, fallback=a)

@@ -25,9 +25,34 @@ from bodypad.pipeline.fit.init import facing_from_arms, facing_from_feet, initia
 from bodypad.pipeline.fit.model import JOINT_GIRTH, LIMBS, PART_INDEX, BodyModel, J
 from bodypad.pipeline.types import FitResult, Hull
 
-__all__ = ["Tracker"]
+__all__ = ["Tracker", "kernels_for"]
 
 log = logging.getLogger(__name__)
+
+
+def kernels_for(choice: str) -> lb.Kernels:
+    """The limb step's loops for ``fit.kernels``: numpy's, or their compiled twin (numba; the same bits).
+
+    ``"auto"`` falls back to numpy, with a warning, when numba cannot be imported; ``"compiled"`` raises
+    :class:`bodypad.errors.ConfigError` then. The first call compiles the loops (a few seconds, once: numba
+    caches the machine code beside the module) on tiny inputs, so no frame pays for it.
+    """
+    if choice == "numpy":
+        return lb.NUMPY
+    try:
+        from bodypad.pipeline.fit.compiled import CompiledKernels, warm_up
+    except ImportError as e:
+        if choice == "compiled":
+            from bodypad.errors import ConfigError
+
+            raise ConfigError(f"the compiled limb step needs numba, which cannot be imported ({e}); install it "
+                              "(pip install numba) or set fit.kernels to 'numpy' or 'auto'", field="fit.kernels",
+                              expected="'numpy' or 'auto' without numba", got="'compiled'") from e
+        log.warning("fit.kernels 'auto': numba cannot be imported (%s); the fitter's limb step runs on numpy "
+                    "(the same results, ~3 ms a frame slower)", e)
+        return lb.NUMPY
+    warm_up()
+    return CompiledKernels()
 
 NJ = len(JOINT_NAMES)
 _SWAP = [(J[n], J["right_" + n[5:]]) for n in JOINT_NAMES if n.startswith("left_")]
@@ -96,6 +121,7 @@ class Tracker:
         self._bad = 0
         self._frame = 0
         self._stride = 1.0
+        self._kern = kernels_for(config.kernels)
 
     def reset(self) -> None:
         """Forget the player: the next hull initialises a new body model."""
@@ -223,7 +249,7 @@ class Tracker:
         J_ = J
 
         # 5.1 global tracking cube
-        cs, ncube = ts.mean_shift_cube(pts, st.cs, md.torso_r, iterations=cfg.cube_iterations)
+        cs, ncube = ts.mean_shift_cube(pts, st.cs, md.torso_r, iterations=cfg.cube_iterations, kern=self._kern)
         # 5.2 head
         start = prev[J_["head"]] + (st.disp[J_["head"]] if not st.fresh else 0.0)
         head, nh = ts.track_head(pts, free, start, md.head_r, st.head_count,
@@ -232,8 +258,7 @@ class Tracker:
         head, relocated = ts.validate_head(head, prev[J_["head"]], cs, prev_cs, mode=cfg.head_relocate_mode)
         # the head's column, its sphere and the neck's sphere are looked for among the voxels near the head
         # (each query on all voxels instead when it reaches beyond them: the same voxels either way; the
-        # column's heights are mat-vec products, a row's the same among any ≥ 2 rows — a lone row would
-        # count fewer than the column's 5 voxels either way)
+        # column's heights are row dot products, geometry.dot_rows, a row's the same among any rows)
         lim = cfg.head_top_anchor * md.head_r
         near = Nearby(pts, head, lim + max(ts.head_top_reach(md.head_r), md.head_offset.value + md.head_r) + 0.01)
 
@@ -261,10 +286,10 @@ class Tracker:
         axis0 = unit(prev[J_["pelvis"]] - prev[J_["neck"]]) if not st.fresh else -vs
         from_neck = ts.neck_coords(pts, neck)  # the offsets for the torso axis, measurement and mask, the neck sphere
         axis_down, nt = ts.refine_torso_axis(pts, free, neck, axis0, md.torso_length.value, md.torso_r,
-                                             iterations=cfg.torso_iterations, coords=from_neck)
+                                             iterations=cfg.torso_iterations, coords=from_neck, kern=self._kern)
         if cfg.torso_axis == "line":
             neck, axis_down = ts.centre_torso_line(pts, free, neck, axis_down, md.torso_length.value, md.torso_r,
-                                                   coords=from_neck)
+                                                   coords=from_neck, kern=self._kern)
             from_neck = ts.neck_coords(pts, neck)
         pelvis = neck + axis_down * md.torso_length.value
         nc = ts.neck_coords(pts, neck, axis_down, like=from_neck)
@@ -362,7 +387,7 @@ class Tracker:
         return joints, conf, labels, bool(ok)
 
     def _fit_limbs(self, pts, free, labels, joints, conf, prev, lat, axis_down, st) -> None:
-        cfg, md = self.config, self.model
+        cfg, md, kern = self.config, self.model, self._kern
         shift = joints[J["neck"]] - prev[J["neck"]]
         names = list(LIMBS)
         chains = []
@@ -373,7 +398,7 @@ class Tracker:
         idx_free = np.flatnonzero(free)
         free_pts = pts.take(idx_free, axis=0)
         root_d2: list[np.ndarray] = []  # per limb, the free voxels' squared distances to its root
-        owner, _ = lb.assign_to_limbs(free_pts, chains, root_d2=root_d2)
+        owner, _ = kern.assign_to_limbs(free_pts, chains, root_d2=root_d2)
         limit = np.cos(np.radians(cfg.max_elbow_flexion_deg))
         edge_limits = (-cfg.limb_outer_edge_inward_m, cfg.limb_outer_edge_outward_m)
         from_neck = None  # offsets of the free voxels from the neck and along the spine, for the retries
@@ -394,7 +419,7 @@ class Tracker:
                 out_dir = axis_down
                 offset = R1
             prev_dirs = st.dirs.get(name) if not st.fresh else None
-            kw = dict(L1=L1, L2=L2, R1=R1, R2=R2, offset=offset, sphere_margin=cfg.sphere_margin,
+            kw = dict(L1=L1, L2=L2, R1=R1, R2=R2, offset=offset, sphere_margin=cfg.sphere_margin, kern=kern,
                       mid_recentre=cfg.elbow_recentre if name.endswith("arm") else cfg.knee_recentre,
                       end_offset=(md.hand_length if name.endswith("arm") else md.ankle_height)
                       if cfg.end_from_extremity else None)
@@ -440,7 +465,7 @@ class Tracker:
                 # whole forearm or shank is pulled off the bone by the 4-camera hull's phantom behind a calf or
                 # beside a forearm, which rarely reaches down to the narrow section at the joint
                 bone = unit(end_j - mid_j)
-                end_j = end_j + lb.slab_offset(limb_pts, end_j, bone, R2, along=(-cfg.end_recentre_along, 0.0))
+                end_j = end_j + kern.slab_offset(limb_pts, end_j, bone, R2, along=(-cfg.end_recentre_along, 0.0))
                 end_j = mid_j + unit(end_j - mid_j) * L2
             if cfg.limb_outer_edge and len(limb_pts):
                 # beyond the paper: the joints from the limb's outer edge (limbs.outer_edge_shift), each along the
@@ -460,10 +485,10 @@ class Tracker:
                         if cfg.limb_girth_from_data:
                             est = md.girth[kind]
                             if not est.learnt and self._joint_clear(joint, k, chains, joints, axis_down, md.half_width.value, prior):
-                                r = lb.cross_section_radius(limb_pts, joint, bone, out, prior, pad=pad)
+                                r = kern.cross_section_radius(limb_pts, joint, bone, out, prior, pad=pad)
                                 est.add(None if r is None else float(np.clip(r, 0.8 * prior, 2.5 * prior)))
                             radius = est.value
-                        joint = joint + out * lb.outer_edge_shift(limb_pts, joint, out, radius, pad=pad, limits=edge_limits)
+                        joint = joint + out * kern.outer_edge_shift(limb_pts, joint, out, radius, pad=pad, limits=edge_limits)
                     shifted.append(joint)
                 mid_j = root + unit(shifted[0] - root) * L1
                 end_j = mid_j + unit(shifted[1] - mid_j) * L2
@@ -488,12 +513,12 @@ class Tracker:
         """
         md = self.model
         neck = joints[J["neck"]]
-        pt = joint[None, :]
-        torso = float(np.sqrt(lb.segment_dist2(pt, neck, neck + axis_down * md.torso_length.value)[0]))
+        dist2 = self._kern.point_seg_dist2
+        torso = float(np.sqrt(dist2(joint, neck, neck + axis_down * md.torso_length.value)))
         head = float(np.linalg.norm(joint - joints[J["head"]]))
         if torso - half_width < 2 * radius or head - md.head_r < 2 * radius:
             return False
-        return all(float(min(lb.segment_dist2(pt, c[0], c[1])[0], lb.segment_dist2(pt, c[1], c[2])[0])) > (4 * radius) ** 2
+        return all(min(dist2(joint, c[0], c[1]), dist2(joint, c[1], c[2])) > (4 * radius) ** 2
                    for k, c in enumerate(chains) if k != limb)
 
     def _facing_vote(self, joints: np.ndarray, lat: np.ndarray, st: _State) -> bool:
