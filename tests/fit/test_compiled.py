@@ -18,6 +18,7 @@ from bodypad.pipeline.fit import Tracker
 from bodypad.pipeline.fit import limbs as lb
 from bodypad.pipeline.fit import torso as ts
 from bodypad.pipeline.fit.compiled import CompiledKernels
+from bodypad.pipeline.fit.geometry import row_sum
 from bodypad.pipeline.fit.tracker import kernels_for
 
 from .test_true_masks import _hulls
@@ -80,6 +81,13 @@ def test_each_kernel_equals_its_numpy_definition(n: int) -> None:
             assert _same(N.cylinder_centroid(pts, free, c, u, length, r, d, dd),
                          C.cylinder_centroid(pts, free, c, u, length, r))
             assert _same(N.cylinder_halves(pts, free, c, u, length, r), C.cylinder_halves(pts, free, c, u, length, r))
+        if n:
+            xy = pts[:, :2].copy()
+            c0 = xy.mean(axis=0)
+            assert np.array_equal(row_sum(xy) / len(xy), c0)  # what torso.tangent_direction takes instead
+            cam = rng.normal(size=(4, 2)) * 3.0 - c0
+            w = -cam / np.hypot(cam[:, 0], cam[:, 1])[:, None]
+            assert _same(N.tangent_extremes(xy, c0, cam, w), C.tangent_extremes(xy, c0, cam, w))
         for q in pts[:3]:
             assert N.point_seg_dist2(q, c, b) == C.point_seg_dist2(q, c, b)
             assert N.point_seg_dist2(q, c, c) == C.point_seg_dist2(q, c, c)

@@ -63,24 +63,56 @@ def _seg_mask(pts, pool, a, ab, l2, r2):
 
 
 @njit(**_JIT)
+def _segment_pass(x, y, z, a, ab, l2, out, dd_out):
+    """``out`` = squared distances of the points (x, y, z) to the segment a → a + ab, ``dd_out`` to ``a``:
+    ``limbs.segment_dist2``'s operations (and ``_seg_d2``'s), a segment at a time so the loop vectorises."""
+    a0, a1, a2 = a[0], a[1], a[2]
+    b0, b1, b2 = ab[0], ab[1], ab[2]
+    if l2 < 1e-12:
+        for i in range(x.shape[0]):
+            dx = x[i] - a0
+            dy = y[i] - a1
+            dz = z[i] - a2
+            dd = (dx * dx + dz * dz) + dy * dy
+            out[i] = dd
+            dd_out[i] = dd
+        return
+    for i in range(x.shape[0]):
+        dx = x[i] - a0
+        dy = y[i] - a1
+        dz = z[i] - a2
+        dd = (dx * dx + dz * dz) + dy * dy
+        s = (dx * b0 + dy * b1) + dz * b2
+        t = s / l2
+        t = 0.0 if t < 0.0 else t
+        t = 1.0 if t > 1.0 else t
+        out[i] = (dd - s * (2 * t)) + (t * t) * l2
+        dd_out[i] = dd
+
+
+@njit(**_JIT)
 def _assign(pts, starts, abs_, l2s):
     """Per point the nearest of K chains (2 segments each: rows 2k, 2k+1), its squared distance, and the
-    squared distances to each chain's root."""
+    squared distances to each chain's root (``limbs.assign_to_limbs``)."""
     n = pts.shape[0]
     k_n = starts.shape[0] // 2
     idx = np.zeros(n, np.intp)
     best = np.empty(n)
     root_d2 = np.empty((k_n, n))
-    for i in range(n):
-        x, y, z = pts[i, 0], pts[i, 1], pts[i, 2]
-        for k in range(k_n):
-            d_a, dd = _seg_d2(x, y, z, starts[2 * k], abs_[2 * k], l2s[2 * k])
-            d_b, _ = _seg_d2(x, y, z, starts[2 * k + 1], abs_[2 * k + 1], l2s[2 * k + 1])
-            d = d_a if d_a <= d_b else d_b  # np.minimum of two finite values
-            root_d2[k, i] = dd
+    x = np.ascontiguousarray(pts[:, 0])
+    y = np.ascontiguousarray(pts[:, 1])
+    z = np.ascontiguousarray(pts[:, 2])
+    da = np.empty(n)
+    db = np.empty(n)
+    scratch = np.empty(n)
+    for k in range(k_n):
+        _segment_pass(x, y, z, starts[2 * k], abs_[2 * k], l2s[2 * k], da, root_d2[k])
+        _segment_pass(x, y, z, starts[2 * k + 1], abs_[2 * k + 1], l2s[2 * k + 1], db, scratch)
+        for i in range(n):
+            d = da[i] if da[i] <= db[i] else db[i]  # np.minimum of two finite values
             if k == 0:
                 best[i] = d
-            elif d < best[i]:
+            elif d < best[i]:  # the first of equal minima, as np.argmin
                 idx[i] = k
                 best[i] = d
     return idx, best, root_d2
@@ -375,6 +407,32 @@ def _sphere_steps(pts, root, r_out, prev0, prev1, first, paper, L1, L2, R1, R2, 
     return mid, np.array([e0, e1, e2]), np.array([vx, vy, vz]), n_mid, n_end, upper, pool
 
 
+@njit(**_JIT)
+def _tangent_extremes(xy, c0, cam, w):
+    k_n = cam.shape[0]
+    tmin = np.empty(k_n)
+    tmax = np.empty(k_n)
+    along_min = np.inf
+    for k in range(k_n):
+        cx, cy, w0, w1 = cam[k, 0], cam[k, 1], w[k, 0], w[k, 1]
+        lo = np.inf
+        hi = -np.inf
+        for i in range(xy.shape[0]):
+            vx = (xy[i, 0] - c0[0]) - cx
+            vy = (xy[i, 1] - c0[1]) - cy
+            along = w0 * vx + w1 * vy
+            t = (w0 * vy - w1 * vx) / along
+            if along < along_min:
+                along_min = along
+            if t < lo:
+                lo = t
+            if t > hi:
+                hi = t
+        tmin[k] = lo
+        tmax[k] = hi
+    return tmin, tmax, along_min
+
+
 def _f3(v: np.ndarray) -> np.ndarray:
     """A (3,) float64 C-contiguous copy-or-view (what the kernels index)."""
     return np.ascontiguousarray(v, dtype=np.float64)
@@ -439,6 +497,14 @@ class CompiledKernels(Kernels):
         return (acc[0] if cnt[0] else None), (acc[1] if cnt[1] else None)
 
     @staticmethod
+    def tangent_extremes(xy, c0, cam, w):
+        if len(xy) == 0 or not (np.isfinite(xy).all() and np.isfinite(cam).all()):
+            return Kernels.tangent_extremes(xy, c0, cam, w)  # numpy's NaN rules for min / max
+        tmin, tmax, along_min = _tangent_extremes(np.ascontiguousarray(xy), c0, np.ascontiguousarray(cam),
+                                                  np.ascontiguousarray(w))
+        return tmin, tmax, float(along_min)
+
+    @staticmethod
     def point_seg_dist2(p, a, b):
         a = _f3(a)
         ab = _f3(b - a)
@@ -500,6 +566,7 @@ def warm_up() -> None:
     k.cylinder_centroid(pts, pool, o, x, 0.2, 0.1)
     k.cylinder_halves(pts, pool, o, x, 0.2, 0.1)
     k.point_seg_dist2(o, x, 2 * x)
+    k.tangent_extremes(pts[:, :2], np.zeros(2), np.array([[3.0, 0.0], [0.0, 3.0]]), np.array([[-1.0, 0.0], [0.0, -1.0]]))
     k.outer_edge_shift(pts, o, x, 0.05, pad=0.01)
     k.slab_offset(pts, o, x, 0.05)
     k.cross_section_radius(pts, o, x, np.array([0.0, 1.0, 0.0]), 0.05, pad=0.01)

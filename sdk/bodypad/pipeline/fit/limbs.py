@@ -262,6 +262,18 @@ class Kernels:
         return up, lo
 
     @staticmethod
+    def tangent_extremes(xy: np.ndarray, c0: np.ndarray, cam: np.ndarray,
+                         w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+        """``torso.tangent_direction``'s per-point step: the points ``xy`` (N, 2) about ``c0`` (2,) seen from
+        each camera ``cam`` (K, 2) looking along unit ``w`` (K, 2) — per camera the least and greatest
+        tangent of a point's angle off that direction (K,), (K,), and the least distance along it."""
+        vx = (xy[:, 0] - c0[0])[None, :] - cam[:, :1]          # (K, N) offsets of the points from each camera
+        vy = (xy[:, 1] - c0[1])[None, :] - cam[:, 1:]
+        along = w[:, :1] * vx + w[:, 1:] * vy
+        tan = (w[:, :1] * vy - w[:, 1:] * vx) / along
+        return tan.min(axis=1), tan.max(axis=1), float(along.min())
+
+    @staticmethod
     def point_seg_dist2(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
         """Squared distance of one point (3,) to the segment a→b: :func:`segment_dist2` of that row."""
         return float(segment_dist2(p[None, :], a, b)[0])
@@ -436,7 +448,7 @@ def _fit_limb_best(pts: np.ndarray, root: np.ndarray, r_out: np.ndarray, *, L1: 
                                    refine_iterations=refine_iterations, kern=kern)
             end = mid + d_lo * L2
             lower = pool & (segment_dist2(pts, mid, end) <= r2s)
-            score = int(upper.sum() + lower.sum())
+            score = np.count_nonzero(upper) + np.count_nonzero(lower)
             if score > best_score:
                 best, best_score = LimbFit(mid, end, n_mid, n_end, upper, lower), score
     assert best is not None
@@ -485,7 +497,7 @@ def extremity(pts: np.ndarray, origin: np.ndarray, direction: np.ndarray, *, rad
     """
     s, r2 = axis_coords(pts, origin, direction)
     m = (s > 0) & (s <= max_reach) & (r2 <= radius * radius)
-    if int(m.sum()) < min_voxels:
+    if np.count_nonzero(m) < min_voxels:
         return None
     return percentile_(s[m], 98.0)
 
@@ -507,7 +519,7 @@ def outer_edge_shift(pts: np.ndarray, joint: np.ndarray, outward: np.ndarray, ra
     the upper limit), 0 with fewer than 5 voxels.
     """
     m = in_sphere(pts, joint, reach * radius)
-    if int(m.sum()) < 5:
+    if np.count_nonzero(m) < 5:
         return 0.0
     u = dot_rows(offsets(take_rows(pts, m), joint), outward)
     return min(max(percentile_(u, percentile) + pad - radius, limits[0]), limits[1])  # np.clip of a float
@@ -532,7 +544,7 @@ def cross_section_radius(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, o
     is wider, as the outer edge the shift is measured from is.
     """
     d, m = _section(pts, joint, bone, prior, along, 2.5)
-    if int(m.sum()) < min_voxels:
+    if np.count_nonzero(m) < min_voxels:
         return None
     u = dot_rows(take_rows(d, m), outward)
     lo, hi = percentile_(u, 100.0 - percentile), percentile_(u, percentile)
@@ -550,7 +562,7 @@ def slab_offset(pts: np.ndarray, joint: np.ndarray, bone: np.ndarray, radius: fl
     bone (docs/fitting.md); the section just above the ankle or the wrist is narrow and rarely in the phantom.
     """
     d, m = _section(pts, joint, bone, radius, along, reach)
-    if int(m.sum()) < min_voxels:
+    if np.count_nonzero(m) < min_voxels:
         return np.zeros(3)
     c = take_rows(d, m).mean(axis=0)
     return c - bone * float(c @ bone)

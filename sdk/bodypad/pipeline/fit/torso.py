@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, dot_rows, in_cube, in_sphere, line_fit_2d,
-                                            median, offsets, sq_norms, take_rows, unit)
+                                            median, offsets, row_sum, sq_norms, take_rows, unit)
 from bodypad.pipeline.fit.geometry import percentile as percentile_  # anchor_head_top has an argument "percentile"
 from bodypad.pipeline.fit.limbs import NUMPY, Kernels, segment_dist2
 
@@ -124,7 +124,7 @@ def anchor_head_top(pts: np.ndarray, free: np.ndarray, head: np.ndarray, up: np.
     """
     h, r2 = axis_coords(pts, head, up)
     m = free & (r2 <= (column * radius) ** 2) & (h >= -radius) & (h <= 2.0 * radius)
-    if int(m.sum()) < min_voxels:
+    if np.count_nonzero(m) < min_voxels:
         return 0.0
     return percentile_(h[m], percentile) - radius
 
@@ -256,7 +256,7 @@ def _projected(d: np.ndarray, axis_down: np.ndarray) -> tuple[np.ndarray, np.nda
     return np.stack([e1, e2]), np.stack([d @ e1, d @ e2], axis=1)
 
 
-def tangent_direction(xy: np.ndarray, cams: np.ndarray, pad: float) -> np.ndarray | None:
+def tangent_direction(xy: np.ndarray, cams: np.ndarray, pad: float, *, kern: Kernels = NUMPY) -> np.ndarray | None:
     """Major axis (2,) of the ellipse tangent to every camera's two outermost rays past the points (beyond the paper).
 
     ``xy`` (N, 2): a cross-section's voxel centres in a plane; ``cams`` (K, 2): the camera centres projected
@@ -271,21 +271,16 @@ def tangent_direction(xy: np.ndarray, cams: np.ndarray, pad: float) -> np.ndarra
     """
     if len(cams) < 3 or len(xy) < 10:
         return None
-    c0 = xy.mean(axis=0)
+    c0 = row_sum(xy) / len(xy)                             # xy.mean(axis=0), bit for bit
     cam = cams - c0                                        # (K, 2), the section's centre at the origin
     dist = np.hypot(cam[:, 0], cam[:, 1])
     if float(dist.min()) < 0.3:
         return None  # a camera inside the section: no silhouette edge to use
     w = -cam / dist[:, None]                               # each camera's unit direction to the centre
-    vx = (xy[:, 0] - c0[0])[None, :] - cam[:, :1]          # (K, N) offsets of the points from each camera
-    vy = (xy[:, 1] - c0[1])[None, :] - cam[:, 1:]
-    # the points' angles off that direction, by their tangents (all within ±90°: the section is far smaller
-    # than its distance), so the outermost rays pass the points of extreme tangent
-    along = w[:, :1] * vx + w[:, 1:] * vy
-    if float(along.min()) <= 0.0:
+    tmin, tmax, along_min = kern.tangent_extremes(xy, c0, cam, w)
+    if along_min <= 0.0:
         return None  # a point beside or behind a camera: no ray past the section from there
-    tan = (w[:, :1] * vy - w[:, 1:] * vx) / along
-    ang = np.arctan(np.stack([tan.min(axis=1), tan.max(axis=1)], axis=1)) + np.array([-1.0, 1.0]) * (pad / dist)[:, None]
+    ang = np.arctan(np.stack([tmin, tmax], axis=1)) + np.array([-1.0, 1.0]) * (pad / dist)[:, None]
     base = np.arctan2(w[:, 1], w[:, 0])[:, None] + ang     # (K, 2) the rays' directions
     u0, u1 = np.cos(base).ravel(), np.sin(base).ravel()
     cx, cy = np.repeat(cam[:, 0], 2), np.repeat(cam[:, 1], 2)
@@ -308,7 +303,7 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
                   exclude: list[tuple[np.ndarray, np.ndarray, float]] | None = None,
                   cameras: np.ndarray | None = None, tangent_max_deg: float = 10.0,
                   tangent_top: float = 0.1, tangent_centre_deg: float | None = None, tangent_band_deg: float = 4.0,
-                  tangent_turn_max_deg: float = 20.0) -> TorsoShape:
+                  tangent_turn_max_deg: float = 20.0, kern: Kernels = NUMPY) -> TorsoShape:
     """Torso orientation and size from projected slices (METHOD §5.3).
 
     The non-head voxels of the slab between the neck and mid-torso (``upper``
@@ -350,7 +345,7 @@ def measure_torso(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_down
         # from ``tangent_top`` of the torso length down (default: the line's whole slab; 0.25 keeps arms held
         # out sideways, whose ends the gate cuts, out of it — a T-pose turned the tangents 10° — but measured
         # worse over the sessions: docs/fitting.md)
-        t2 = tangent_direction(xy[s_up >= tangent_top * length], (cameras - neck) @ basis.T, 0.5 * bin_m)
+        t2 = tangent_direction(xy[s_up >= tangent_top * length], (cameras - neck) @ basis.T, 0.5 * bin_m, kern=kern)
         if t2 is not None:
             t2 = t2 if float(t2 @ d2) >= 0 else -t2
             turn = float(np.degrees(np.arctan2(d2[0] * t2[1] - d2[1] * t2[0], float(t2 @ d2))))

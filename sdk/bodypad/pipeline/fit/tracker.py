@@ -308,7 +308,7 @@ class Tracker:
                                  tangent_max_deg=cfg.lateral_tangent_max_deg, tangent_top=cfg.lateral_tangent_top,
                                  tangent_centre_deg=st.tangent_bias if cfg.lateral_tangent_bias_s > 0 else None,
                                  tangent_band_deg=cfg.lateral_tangent_bias_band_deg,
-                                 tangent_turn_max_deg=cfg.lateral_tangent_turn_max_deg)
+                                 tangent_turn_max_deg=cfg.lateral_tangent_turn_max_deg, kern=self._kern)
         if cfg.lateral_tangent_bias_s > 0 and shape.tangent_turn_deg is not None:
             # beyond the paper: the line's turn from the tangents, learnt (a slow running mean), centres the gate
             a = min(1.0, max(t - st.t, 0.0) / cfg.lateral_tangent_bias_s)
@@ -338,7 +338,7 @@ class Tracker:
         labels[tmask] = PART_INDEX["torso"]
         free &= ~tmask
         expected = np.pi * hw * hd * md.torso_length.value / self.grid.voxel_m ** 3 / self._stride
-        fill = float(tmask.sum()) / max(expected, 1.0)
+        fill = float(np.count_nonzero(tmask)) / max(expected, 1.0)
 
         joints = np.empty((NJ, 3))
         joints[J_["head"]], joints[J_["neck"]], joints[J_["pelvis"]] = head, neck, pelvis
@@ -425,7 +425,7 @@ class Tracker:
                       if cfg.end_from_extremity else None)
             fit = lb.fit_limb(limb_pts, root, out_dir, prev_dirs=prev_dirs, mode=cfg.limb_mode, **kw)
             expected = (np.pi * (R1 * R1 * L1 + R2 * R2 * L2)) / self.grid.voxel_m ** 3 / self._stride
-            support = int(fit.upper_mask.sum() + fit.lower_mask.sum())
+            support = np.count_nonzero(fit.upper_mask) + np.count_nonzero(fit.lower_mask)
             first = fit
             dirs = (unit(fit.mid - root), unit(fit.end - fit.mid))
             folded = float(dirs[0] @ dirs[1]) < limit
@@ -444,7 +444,7 @@ class Tracker:
                 alt, alt_pts, alt_d2 = idx_free[alt[close]], free_pts.take(alt[close], axis=0), alt_d2.take(close)
                 fit2 = lb.fit_limb(alt_pts, root, out_dir, prev_dirs=None, mode="paper", **kw)
                 folded2 = float(unit(fit2.mid - root) @ unit(fit2.end - fit2.mid)) < limit
-                support2 = int(fit2.upper_mask.sum() + fit2.lower_mask.sum())
+                support2 = np.count_nonzero(fit2.upper_mask) + np.count_nonzero(fit2.lower_mask)
                 if (folded and not folded2) or (folded == folded2 and support2 > support):
                     fit, sel, limb_pts, dd = fit2, alt, alt_pts, alt_d2
             if prev_dirs is not None and cfg.limb_reach_retry > 0 and len(sel):
@@ -455,7 +455,7 @@ class Tracker:
                     fdir = unit(limb_pts[far] - root, fallback=out_dir)
                     fit2 = lb.fit_limb(limb_pts, root, out_dir, prev_dirs=(fdir, fdir), mode="tracked", **kw)
                     moved = float(np.linalg.norm(fit2.end - fit.end)) / (L1 + L2)
-                    if lb.takes_retry(support, int(fit2.upper_mask.sum() + fit2.lower_mask.sum()), moved,
+                    if lb.takes_retry(support, np.count_nonzero(fit2.upper_mask) + np.count_nonzero(fit2.lower_mask), moved,
                                       margin=cfg.limb_reach_retry_margin):
                         fit = fit2
             mid_j, end_j = fit.mid, fit.end
