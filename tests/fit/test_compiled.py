@@ -86,8 +86,16 @@ def test_each_kernel_equals_its_numpy_definition(n: int) -> None:
             c0 = xy.mean(axis=0)
             assert np.array_equal(row_sum(xy) / len(xy), c0)  # what torso.tangent_direction takes instead
             cam = rng.normal(size=(4, 2)) * 3.0 - c0
-            w = -cam / np.hypot(cam[:, 0], cam[:, 1])[:, None]
-            assert _same(N.tangent_extremes(xy, c0, cam, w), C.tangent_extremes(xy, c0, cam, w))
+            look = -cam / np.hypot(cam[:, 0], cam[:, 1])[:, None]
+            assert _same(N.tangent_extremes(xy, c0, cam, look), C.tangent_extremes(xy, c0, cam, look))
+        nk, ck = N.neck_coords(pts, c, u), C.neck_coords(pts, c, u)
+        assert _same(nk, ck)
+        na, nb = ts.neck_coords(pts, c, u), ts.neck_coords(pts, c, u, kern=C)
+        assert all(_same(getattr(na, f), getattr(nb, f)) for f in ("d", "dd", "s", "r2"))
+        w2 = np.cross(u, w)
+        for lo_, hi_ in ((0.0, 0.3), (-0.02, 0.1)):
+            assert _same(N.elliptic_slab(nk[0], nk[2], w, w2, r, r / 2, lo_, hi_),
+                         C.elliptic_slab(ck[0], ck[2], w, w2, r, r / 2, lo_, hi_))
         for q in pts[:3]:
             assert N.point_seg_dist2(q, c, b) == C.point_seg_dist2(q, c, b)
             assert N.point_seg_dist2(q, c, c) == C.point_seg_dist2(q, c, c)
@@ -103,6 +111,12 @@ def test_the_kernels_find_what_the_definition_says() -> None:
     up, lo = C.cylinder_halves(pts, np.ones(4, bool), np.zeros(3), np.array([0.0, 0.0, 1.0]), 0.3, 0.05)
     assert np.allclose(up, 0.0) and np.allclose(lo, [0.0, 0.0, 0.25])
     assert C.seg_mask(pts, np.zeros(3), np.array([0.0, 0.0, 0.3]), 0.01).tolist() == [True, False, False, True]
+    # the torso's ellipse includes its boundary; its slab is s_lo ≤ s ≤ s_hi
+    d = np.array([[0.1, 0.0, 0.0], [0.0, 0.05, 0.0], [0.1, 0.01, 0.0], [0.0, 0.0, 0.0]])
+    x_, y_ = np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])
+    for k in (N, C):
+        assert k.elliptic_slab(d, np.array([0.0, 0.3, 0.1, 0.31]), x_, y_, 0.1, 0.05, 0.0, 0.3).tolist() == [
+            True, True, False, False]
 
 
 def _arm(rng) -> np.ndarray:

@@ -433,6 +433,39 @@ def _tangent_extremes(xy, c0, cam, w):
     return tmin, tmax, along_min
 
 
+@njit(**_JIT)
+def _neck_coords(pts, neck, axis):
+    n = pts.shape[0]
+    d = np.empty((n, 3))
+    dd = np.empty(n)
+    s = np.empty(n)
+    r2 = np.empty(n)
+    for i in range(n):
+        dx = pts[i, 0] - neck[0]
+        dy = pts[i, 1] - neck[1]
+        dz = pts[i, 2] - neck[2]
+        d[i, 0] = dx
+        d[i, 1] = dy
+        d[i, 2] = dz
+        q = (dx * dx + dz * dz) + dy * dy
+        t = (dx * axis[0] + dy * axis[1]) + dz * axis[2]
+        dd[i] = q
+        s[i] = t
+        r2[i] = q - t * t
+    return d, dd, s, r2
+
+
+@njit(**_JIT)
+def _elliptic_slab(d, s, lat, fwd, half_width, half_depth, s_lo, s_hi):
+    n = d.shape[0]
+    out = np.empty(n, np.bool_)
+    for i in range(n):
+        u = ((d[i, 0] * lat[0] + d[i, 1] * lat[1]) + d[i, 2] * lat[2]) / half_width
+        v = ((d[i, 0] * fwd[0] + d[i, 1] * fwd[1]) + d[i, 2] * fwd[2]) / half_depth
+        out[i] = (u * u + v * v <= 1.0) and s[i] >= s_lo and s[i] <= s_hi
+    return out
+
+
 def _f3(v: np.ndarray) -> np.ndarray:
     """A (3,) float64 C-contiguous copy-or-view (what the kernels index)."""
     return np.ascontiguousarray(v, dtype=np.float64)
@@ -495,6 +528,15 @@ class CompiledKernels(Kernels):
     def cylinder_halves(pts, free, neck, axis, length, radius, d=None, dd=None):
         acc, cnt = _cylinder(pts, free, _f3(neck), _f3(axis), float(length), radius * radius, True)
         return (acc[0] if cnt[0] else None), (acc[1] if cnt[1] else None)
+
+    @staticmethod
+    def neck_coords(pts, neck, axis):
+        return _neck_coords(pts, _f3(neck), _f3(axis))
+
+    @staticmethod
+    def elliptic_slab(d, s, lateral, fwd, half_width, half_depth, s_lo, s_hi):
+        return _elliptic_slab(d, s, _f3(lateral), _f3(fwd), float(half_width), float(half_depth), float(s_lo),
+                              float(s_hi))
 
     @staticmethod
     def tangent_extremes(xy, c0, cam, w):
@@ -566,6 +608,8 @@ def warm_up() -> None:
     k.cylinder_centroid(pts, pool, o, x, 0.2, 0.1)
     k.cylinder_halves(pts, pool, o, x, 0.2, 0.1)
     k.point_seg_dist2(o, x, 2 * x)
+    _, _, s, _ = k.neck_coords(pts, o, x)
+    k.elliptic_slab(pts, s, x, np.array([0.0, 1.0, 0.0]), 0.1, 0.1, 0.0, 0.3)
     k.tangent_extremes(pts[:, :2], np.zeros(2), np.array([[3.0, 0.0], [0.0, 3.0]]), np.array([[-1.0, 0.0], [0.0, -1.0]]))
     k.outer_edge_shift(pts, o, x, 0.05, pad=0.01)
     k.slab_offset(pts, o, x, 0.05)

@@ -262,6 +262,26 @@ class Kernels:
         return up, lo
 
     @staticmethod
+    def neck_coords(pts: np.ndarray, neck: np.ndarray,
+                    axis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``torso.neck_coords``'s arrays: ``d = pts − neck`` (M, 3), ``dd = |d|²``, ``s = d · axis`` and
+        ``r2 = dd − s²`` (M,)."""
+        d = offsets(pts, neck)
+        dd = sq_norms(d)
+        s = dot_rows(d, axis)
+        return d, dd, s, dd - s * s
+
+    @staticmethod
+    def elliptic_slab(d: np.ndarray, s: np.ndarray, lateral: np.ndarray, fwd: np.ndarray, half_width: float,
+                      half_depth: float, s_lo: float, s_hi: float) -> np.ndarray:
+        """(M,) bool: offsets ``d`` (M, 3) inside the ellipse of half axes ``half_width`` along unit ``lateral``
+        and ``half_depth`` along unit ``fwd``, with ``s_lo`` ≤ ``s`` ≤ ``s_hi`` (``torso.torso_mask``)."""
+        u = dot_rows(d, lateral)
+        v = dot_rows(d, fwd)
+        inside = (u / half_width) ** 2 + (v / half_depth) ** 2 <= 1.0
+        return inside & (s >= s_lo) & (s <= s_hi)
+
+    @staticmethod
     def tangent_extremes(xy: np.ndarray, c0: np.ndarray, cam: np.ndarray,
                          w: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
         """``torso.tangent_direction``'s per-point step: the points ``xy`` (N, 2) about ``c0`` (2,) seen from

@@ -152,12 +152,15 @@ class NeckCoords:
 
 
 def neck_coords(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray | None = None, *,
-                like: NeckCoords | None = None) -> NeckCoords:
+                like: NeckCoords | None = None, kern: Kernels = NUMPY) -> NeckCoords:
     """:class:`NeckCoords` of ``pts`` (M, 3) from ``neck`` (3,) along the unit ``axis_down`` (3,).
 
     ``like``: coordinates of the same ``pts`` from the same ``neck`` (any axis): their offsets are reused.
-    ``s`` and ``r2`` are those of ``axis_coords(pts, neck, axis_down)``, bit for bit.
+    ``s`` and ``r2`` are those of ``axis_coords(pts, neck, axis_down)``, bit for bit. ``kern``: with the
+    compiled kernels and no ``like``, all four arrays in one pass (the same values).
     """
+    if like is None and axis_down is not None and kern is not NUMPY:
+        return NeckCoords(*kern.neck_coords(pts, neck, axis_down))
     d, dd = (offsets(pts, neck), None) if like is None else (like.d, like.dd)
     if dd is None:
         dd = sq_norms(d)
@@ -222,18 +225,14 @@ def centre_torso_line(pts: np.ndarray, free: np.ndarray, neck: np.ndarray, axis_
 def torso_mask(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray, length: float,
                lateral: np.ndarray, half_width: float, half_depth: float, *,
                top_margin: float = 0.0, bottom_margin: float = 0.0,
-               coords: NeckCoords | None = None) -> np.ndarray:
+               coords: NeckCoords | None = None, kern: Kernels = NUMPY) -> np.ndarray:
     """(M,) bool: inside the torso's elliptic cylinder (left-right half axis ``half_width``).
 
     ``coords``: :func:`neck_coords` of ``pts``, ``neck`` and ``axis_down`` when already computed.
     """
-    c = neck_coords(pts, neck, axis_down) if coords is None else coords
-    d, s = c.d, c.s
-    u = d @ lateral
+    c = neck_coords(pts, neck, axis_down, kern=kern) if coords is None else coords
     fwd = cross3(lateral, -axis_down)
-    v = d @ fwd
-    inside = (u / half_width) ** 2 + (v / half_depth) ** 2 <= 1.0
-    return inside & (s >= -top_margin) & (s <= length + bottom_margin)
+    return kern.elliptic_slab(c.d, c.s, lateral, fwd, half_width, half_depth, -top_margin, length + bottom_margin)
 
 
 @dataclass

@@ -284,15 +284,17 @@ class Tracker:
         if cfg.neck_refine == "across":
             neck = neck - float((neck - neck_est) @ vs) * vs
         axis0 = unit(prev[J_["pelvis"]] - prev[J_["neck"]]) if not st.fresh else -vs
-        from_neck = ts.neck_coords(pts, neck)  # the offsets for the torso axis, measurement and mask, the neck sphere
+        # the offsets for the torso axis, measurement and mask, the neck sphere (the compiled kernels compute
+        # what they need in their own passes)
+        from_neck = ts.neck_coords(pts, neck) if self._kern is lb.NUMPY else None
         axis_down, nt = ts.refine_torso_axis(pts, free, neck, axis0, md.torso_length.value, md.torso_r,
                                              iterations=cfg.torso_iterations, coords=from_neck, kern=self._kern)
         if cfg.torso_axis == "line":
             neck, axis_down = ts.centre_torso_line(pts, free, neck, axis_down, md.torso_length.value, md.torso_r,
                                                    coords=from_neck, kern=self._kern)
-            from_neck = ts.neck_coords(pts, neck)
+            from_neck = ts.neck_coords(pts, neck) if self._kern is lb.NUMPY else None
         pelvis = neck + axis_down * md.torso_length.value
-        nc = ts.neck_coords(pts, neck, axis_down, like=from_neck)
+        nc = ts.neck_coords(pts, neck, axis_down, like=from_neck, kern=self._kern)
         exclude = None
         if cfg.lateral_without_forearms > 0 and not st.fresh:
             shift = neck - prev[J_["neck"]]
@@ -332,7 +334,7 @@ class Tracker:
         hw = (md.half_width.value if cfg.torso_elliptic else md.torso_r) * cfg.torso_label_width
         hd = md.half_depth.value if cfg.torso_elliptic else md.torso_r
         tmask = free & ts.torso_mask(pts, neck, axis_down, md.torso_length.value, lat, hw, hd,
-                                     bottom_margin=cfg.torso_bottom_margin * md.stature, coords=nc)
+                                     bottom_margin=cfg.torso_bottom_margin * md.stature, coords=nc, kern=self._kern)
         nmask = free & (nc.dd <= md.head_r * md.head_r)  # in_sphere(pts, neck, head_r)
         tmask |= nmask
         labels[tmask] = PART_INDEX["torso"]
