@@ -1,15 +1,15 @@
-"""The limb step's per-voxel loops compiled (numba), equal to the numpy definitions bit for bit.
+"""The fitter's per-voxel loops compiled (numba), equal to the numpy definitions bit for bit.
 
 Why compiled: the limb step (METHOD §5.4: the sphere steps of ~5 limb fits a frame, the nearest-limb
-assignment, the outer edges and sections) is ~60 % of the fitter, and its cost is the number of numpy
-calls on a few hundred voxels each — ~1-2 µs of dispatch apiece, ~4,300 calls a frame — not arithmetic
+assignment, the outer edges and sections) was ~60 % of the fitter and the torso steps (§5.1, §5.3) ~27 %,
+and their cost was the number of numpy calls on a few hundred voxels each — ~1-2 µs of dispatch apiece, ~4,300 calls a frame — not arithmetic
 (docs/performance.md, *The fitter's percentiles*). One compiled loop per query (a sphere's centroid: 8
 numpy calls) costs one call. numba compiles these loops from Python source at first use and caches the
 machine code beside this file; a hand-written C extension would need a compiler on every player's
 machine, which a wheel of numba does not.
 
 Every kernel computes the very floating-point operations of its numpy definition in
-:mod:`bodypad.pipeline.fit.limbs` / :mod:`~bodypad.pipeline.fit.geometry`, in the same order: the squared
+:mod:`bodypad.pipeline.fit.limbs` (:class:`~bodypad.pipeline.fit.limbs.Kernels`), in the same order: the squared
 distance ``(dx² + dz²) + dy²`` (:func:`geometry._sq3`), the row dot ``(x·v₀ + y·v₁) + z·v₂``
 (:func:`geometry.dot_rows`), sums in row order (:func:`geometry.row_sum`), the segment distance's
 ``(dd − s·2t) + t²·l2``, and numpy's linear percentile; no ``fastmath`` (no reassociation, no fused

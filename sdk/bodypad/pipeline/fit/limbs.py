@@ -156,9 +156,9 @@ def _ball(pts: np.ndarray, pool: np.ndarray | None, centre: np.ndarray, radius: 
 
 
 class Kernels:
-    """The limb step's per-voxel loops, as numpy: the definition.
+    """The fitter's per-voxel loops (the limb step's and the torso steps'), as numpy: the definition.
 
-    :func:`fit_limb` and the tracker's limb step call these, never the numpy expressions directly, so that
+    :func:`fit_limb`, the torso steps and the tracker call these, never the numpy expressions directly, so that
     :class:`bodypad.pipeline.fit.compiled.CompiledKernels` (the same loops compiled, the same bits) can stand
     in for them (``fit.kernels``). ``pts`` (N, 3) float64 voxel centres; ``pool`` (N,) bool or None (all).
     """

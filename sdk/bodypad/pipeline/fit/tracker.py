@@ -31,7 +31,7 @@ log = logging.getLogger(__name__)
 
 
 def kernels_for(choice: str) -> lb.Kernels:
-    """The limb step's loops for ``fit.kernels``: numpy's, or their compiled twin (numba; the same bits).
+    """The fitter's per-voxel loops for ``fit.kernels``: numpy's, or their compiled twin (numba; the same bits).
 
     ``"auto"`` falls back to numpy, with a warning, when numba cannot be imported; ``"compiled"`` raises
     :class:`bodypad.errors.ConfigError` then. The first call compiles the loops (a few seconds, once: numba
@@ -45,10 +45,10 @@ def kernels_for(choice: str) -> lb.Kernels:
         if choice == "compiled":
             from bodypad.errors import ConfigError
 
-            raise ConfigError(f"the compiled limb step needs numba, which cannot be imported ({e}); install it "
+            raise ConfigError(f"the compiled fitter loops need numba, which cannot be imported ({e}); install it "
                               "(pip install numba) or set fit.kernels to 'numpy' or 'auto'", field="fit.kernels",
                               expected="'numpy' or 'auto' without numba", got="'compiled'") from e
-        log.warning("fit.kernels 'auto': numba cannot be imported (%s); the fitter's limb step runs on numpy "
+        log.warning("fit.kernels 'auto': numba cannot be imported (%s); the fitter's loops run on numpy "
                     "(the same results, ~3 ms a frame slower)", e)
         return lb.NUMPY
     warm_up()
