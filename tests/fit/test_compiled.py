@@ -210,3 +210,19 @@ def test_compiled_without_numba_is_a_clear_config_error(monkeypatch: pytest.Monk
     with pytest.raises(ConfigError, match="fit.kernels"):
         kernels_for("compiled")
     assert kernels_for("auto") is lb.NUMPY  # with a warning: the same results, slower
+
+
+def test_no_frame_pays_for_a_compilation() -> None:
+    # kernels_for warms every kernel up for the types the tracker passes: a type first seen mid-track would
+    # compile there (a second's stall in one frame of a live pad)
+    import numba
+
+    from bodypad.pipeline.fit import compiled
+
+    kernels_for("compiled")
+    jitted = {n: f for n, f in vars(compiled).items() if isinstance(f, numba.core.registry.CPUDispatcher)}
+    before = {n: len(f.signatures) for n, f in jitted.items()}
+    assert sum(before.values()) >= 15  # the entry points (helpers called only from kernels have none of their own)
+    _run("man", "compiled")
+    _run("man", "compiled", limb_mode="paper", end_from_extremity=True, torso_axis="pivot")
+    assert {n: len(f.signatures) for n, f in jitted.items()} == before
