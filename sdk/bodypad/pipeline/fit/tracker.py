@@ -51,7 +51,17 @@ def kernels_for(choice: str) -> lb.Kernels:
         log.warning("fit.kernels 'auto': numba cannot be imported (%s); the fitter's loops run on numpy "
                     "(the same results, ~3 ms a frame slower)", e)
         return lb.NUMPY
-    warm_up()
+    import threading
+
+    # numba compiles the loops on a machine's first run (15-20 s; later runs load them in 1-2 s): say so then
+    notice = threading.Timer(2.0, log.warning, ("compiling the fitter's loops (first run only, 15-20 s; "
+                                                "numba caches them for later runs)",))
+    notice.daemon = True
+    notice.start()
+    try:
+        warm_up()
+    finally:
+        notice.cancel()
     return CompiledKernels()
 
 NJ = len(JOINT_NAMES)
