@@ -85,6 +85,7 @@ class _State:
     held: np.ndarray = field(default_factory=lambda: np.zeros(NJ, np.int64))  # frames each joint's jump was held back
     floor_z: float = -np.inf  # the hull's lowest voxel at initialisation (the floor)
     tangent_bias: float = 0.0  # the line's learnt turn from the tangents, degrees (lateral_tangent_bias_s)
+    yaw_rate: float = 0.0  # the lateral's turn about the vertical, rad/s (orientation_predict)
 
 
 def _spread_labels(sub_labels: np.ndarray, keep: np.ndarray, m: int) -> np.ndarray:
@@ -305,6 +306,15 @@ class Tracker:
             from_neck = ts.neck_coords(pts, neck) if self._kern is lb.NUMPY else None
         pelvis = neck + axis_down * md.torso_length.value
         nc = ts.neck_coords(pts, neck, axis_down, like=from_neck, kern=self._kern)
+        prev_lat = st.lateral
+        dt = max(t - st.t, 0.0)
+        if cfg.orientation_predict and not st.fresh and st.yaw_rate != 0.0 and dt > 0:
+            # beyond the paper: last frame's lateral turned on at its own rate (a turn at constant angular velocity)
+            # is what the sign continuity and the smoothing compare with: a fast turn otherwise leaves the smoothed
+            # lateral more than 90 degrees behind, and the sign test then keeps it the wrong way round
+            a_ = st.yaw_rate * dt
+            c_, s_ = np.cos(a_), np.sin(a_)
+            prev_lat = np.array([c_ * prev_lat[0] - s_ * prev_lat[1], s_ * prev_lat[0] + c_ * prev_lat[1], prev_lat[2]])
         exclude = None
         if cfg.lateral_without_forearms > 0 and not st.fresh:
             shift = neck - prev[J_["neck"]]
@@ -315,7 +325,7 @@ class Tracker:
                 tip = ha + unit(ha - el) * md.hand_length
                 exclude.append((el, tip, cfg.lateral_without_forearms * R2))
         shape = ts.measure_torso(pts, free, neck, axis_down, md.torso_length.value, gate_radius=0.3,
-                                 bin_m=self.grid.voxel_m, prev_lateral=st.lateral, coords=nc, exclude=exclude,
+                                 bin_m=self.grid.voxel_m, prev_lateral=prev_lat, coords=nc, exclude=exclude,
                                  cameras=self._cams if cfg.lateral_from == "tangents" else None,
                                  tangent_max_deg=cfg.lateral_tangent_max_deg, tangent_top=cfg.lateral_tangent_top,
                                  tangent_centre_deg=st.tangent_bias if cfg.lateral_tangent_bias_s > 0 else None,
@@ -332,8 +342,12 @@ class Tracker:
         e0, e1 = cfg.orientation_elongation
         trust = float(np.clip((shape.elongation - e0) / max(e1 - e0, 1e-6), 0.0, 1.0))
         w = 1.0 - (1.0 - w) * trust
-        lat = unit((1 - w) * lat + w * st.lateral)
+        lat = unit((1 - w) * lat + w * prev_lat)
         lat = unit(lat - (lat @ axis_down) * axis_down)
+        if cfg.orientation_predict and not st.fresh and dt > 0:
+            turn = float(np.arctan2(st.lateral[0] * lat[1] - st.lateral[1] * lat[0],
+                                    st.lateral[0] * lat[0] + st.lateral[1] * lat[1]))
+            st.yaw_rate = 0.5 * st.yaw_rate + 0.5 * float(np.clip(turn / dt, -cfg.orientation_max_rate, cfg.orientation_max_rate))
         # the torso is measured only while both arms are held away from it (a T-pose, arms to the side or up),
         # so that arms hanging beside it are not counted as torso
         clear = all(name in st.dirs and float(st.dirs[name][0] @ axis_down) < np.cos(np.radians(cfg.arms_clear_deg))
