@@ -278,18 +278,19 @@ def test_one_knee_fitted_backwards_cannot_turn_the_body_round_but_a_back_bend_an
 def test_a_fast_turn_keeps_the_players_sides(rate_deg_s: float) -> None:
     # the BVH walk's performer turns ~95 degrees in a second; the smoothed lateral lagged more than 90 degrees
     # behind and the sign continuity then kept it the wrong way round for 14 s. With the lateral predicted on at
-    # its own yaw rate (fit.orientation_predict) the hands stay on their own sides through the turn.
+    # its own yaw rate (fit.orientation_predict, off by default: docs/fitting.md) the hands stay on their sides.
     arms = dict(left_arm=((-1, 0, -1.2), (-1, 0.3, -1.2)), right_arm=((1, 0, -1.2), (1, 0.3, -1.2)))
     still = [skeleton(**arms)] * 10
     turn = [skeleton(yaw_deg=rate_deg_s * DT * i, **arms) for i in range(1, int(200 / abs(rate_deg_s) / DT))]
     frames = still + turn + [turn[-1]] * 10
-    _, res = _run(frames, Tracker(FitConfig(), GRID))
-    assert all(r.state == "tracked" for r, _ in res)
-    e = _errors(res)
-    hands = e[:, [J["left_hand"], J["right_hand"]]]
-    assert hands.max() < 0.15, hands.max(axis=0)  # a swapped hand is ~0.6 m off
+    for predict in (False, True):
+        _, res = _run(frames, Tracker(FitConfig(orientation_predict=predict), GRID))
+        assert all(r.state == "tracked" for r, _ in res)
+        e = _errors(res)
+        hands = e[:, [J["left_hand"], J["right_hand"]]]
+        assert hands.max() < 0.15, (predict, hands.max(axis=0))  # a swapped hand is ~0.6 m off
     # the prediction's rate is the turn's own (measured over the turn), and nothing without the option
-    tr, _ = _run(still + turn)
+    tr, _ = _run(still + turn, Tracker(FitConfig(orientation_predict=True), GRID))
     assert tr._state.yaw_rate == pytest.approx(np.radians(rate_deg_s), rel=0.2)
     tr, _ = _run(still + turn, Tracker(FitConfig(orientation_predict=False), GRID))
     assert tr._state.yaw_rate == 0.0
