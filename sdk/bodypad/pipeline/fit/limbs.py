@@ -148,6 +148,11 @@ class LimbFit:
     upper_mask: np.ndarray
     lower_mask: np.ndarray
 
+    @property
+    def support(self) -> int:
+        """Voxels within the chain's two cylinders."""
+        return np.count_nonzero(self.upper_mask) + np.count_nonzero(self.lower_mask)
+
 
 def _ball(pts: np.ndarray, pool: np.ndarray | None, centre: np.ndarray, radius: float) -> np.ndarray:
     """(N,) bool: the ``pool`` voxels (None: all) within ``radius`` of ``centre``."""
@@ -238,11 +243,7 @@ class Kernels:
         """Centroid and count of the ``free`` voxels in the cylinder from ``neck`` along unit ``axis``
         (0 ≤ s ≤ ``length``, within ``radius`` of it). ``d``, ``dd``: ``pts − neck`` and its squared norms,
         when already computed (the same values)."""
-        if d is None or dd is None:
-            d = offsets(pts, neck)
-            dd = sq_norms(d)
-        s = dot_rows(d, axis)
-        r2 = dd - s * s
+        s, r2 = _along(pts, neck, axis, d, dd)
         return centroid(pts, free & (s >= 0) & (s <= length) & (r2 <= radius * radius))
 
     @staticmethod
@@ -251,11 +252,7 @@ class Kernels:
                         dd: np.ndarray | None = None) -> tuple[np.ndarray | None, np.ndarray | None]:
         """The centroids of that cylinder's upper half (0 ≤ s ≤ length/2) and lower half (length/2 < s ≤
         length), None where a half holds no voxel."""
-        if d is None or dd is None:
-            d = offsets(pts, neck)
-            dd = sq_norms(d)
-        s = dot_rows(d, axis)
-        r2 = dd - s * s
+        s, r2 = _along(pts, neck, axis, d, dd)
         inside = free & (r2 <= radius * radius)
         up, _ = centroid(pts, inside & (s >= 0) & (s <= 0.5 * length))
         lo, _ = centroid(pts, inside & (s > 0.5 * length) & (s <= length))
@@ -268,8 +265,7 @@ class Kernels:
         ``r2 = dd − s²`` (M,)."""
         d = offsets(pts, neck)
         dd = sq_norms(d)
-        s = dot_rows(d, axis)
-        return d, dd, s, dd - s * s
+        return (d, dd) + _along(pts, neck, axis, d, dd)
 
     @staticmethod
     def elliptic_slab(d: np.ndarray, s: np.ndarray, lateral: np.ndarray, fwd: np.ndarray, half_width: float,
@@ -300,6 +296,17 @@ class Kernels:
 
 
 NUMPY = Kernels()
+
+
+def _along(pts: np.ndarray, neck: np.ndarray, axis: np.ndarray, d: np.ndarray | None,
+           dd: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """``s = d · axis`` and ``r2 = dd − s²`` of the points' offsets ``d`` from ``neck`` (and their squared norms
+    ``dd``), computed here when not given."""
+    if d is None or dd is None:
+        d = offsets(pts, neck)
+        dd = sq_norms(d)
+    s = dot_rows(d, axis)
+    return s, dd - s * s
 
 
 def _grow_centroid(pts: np.ndarray, mask: np.ndarray | None, centre: np.ndarray, radius: float,

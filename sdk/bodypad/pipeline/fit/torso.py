@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, dot_rows, in_cube, in_sphere, line_fit_2d,
+from bodypad.pipeline.fit.geometry import (Nearby, axis_coords, centroid, cross3, dot_rows, in_sphere, line_fit_2d,
                                             median, offsets, row_sum, sq_norms, take_rows, unit)
 from bodypad.pipeline.fit.geometry import percentile as percentile_  # anchor_head_top has an argument "percentile"
 from bodypad.pipeline.fit.limbs import NUMPY, Kernels, segment_dist2
@@ -156,10 +156,10 @@ def neck_coords(pts: np.ndarray, neck: np.ndarray, axis_down: np.ndarray | None 
     """:class:`NeckCoords` of ``pts`` (M, 3) from ``neck`` (3,) along the unit ``axis_down`` (3,).
 
     ``like``: coordinates of the same ``pts`` from the same ``neck`` (any axis): their offsets are reused.
-    ``s`` and ``r2`` are those of ``axis_coords(pts, neck, axis_down)``, bit for bit. ``kern``: with the
-    compiled kernels and no ``like``, all four arrays in one pass (the same values).
+    ``s`` and ``r2`` are those of ``axis_coords(pts, neck, axis_down)``, bit for bit. ``kern``: the per-voxel
+    loops (``Kernels.neck_coords`` computes all four arrays when there is no ``like``).
     """
-    if like is None and axis_down is not None and kern is not NUMPY:
+    if like is None and axis_down is not None:
         return NeckCoords(*kern.neck_coords(pts, neck, axis_down))
     d, dd = (offsets(pts, neck), None) if like is None else (like.d, like.dd)
     if dd is None:

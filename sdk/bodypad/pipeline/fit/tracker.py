@@ -10,6 +10,7 @@ validation, then the body-part constraints the paper names as future work
 from __future__ import annotations
 
 import logging
+import threading
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -51,8 +52,6 @@ def kernels_for(choice: str) -> lb.Kernels:
         log.warning("fit.kernels 'auto': numba cannot be imported (%s); the fitter's loops run on numpy "
                     "(the same results, ~3 ms a frame slower)", e)
         return lb.NUMPY
-    import threading
-
     # numba compiles the loops on a machine's first run (15-20 s; later runs load them in 1-2 s): say so then
     notice = threading.Timer(2.0, log.warning, ("compiling the fitter's loops (first run only, 15-20 s; "
                                                 "numba caches them for later runs)",))
@@ -333,7 +332,7 @@ class Tracker:
                                  tangent_turn_max_deg=cfg.lateral_tangent_turn_max_deg, kern=self._kern)
         if cfg.lateral_tangent_bias_s > 0 and shape.tangent_turn_deg is not None:
             # beyond the paper: the line's turn from the tangents, learnt (a slow running mean), centres the gate
-            a = min(1.0, max(t - st.t, 0.0) / cfg.lateral_tangent_bias_s)
+            a = min(1.0, dt / cfg.lateral_tangent_bias_s)
             st.tangent_bias += a * (shape.tangent_turn_deg - st.tangent_bias)
         lat = shape.lateral
         w = cfg.orientation_smoothing
@@ -451,7 +450,7 @@ class Tracker:
                       if cfg.end_from_extremity else None)
             fit = lb.fit_limb(limb_pts, root, out_dir, prev_dirs=prev_dirs, mode=cfg.limb_mode, **kw)
             expected = (np.pi * (R1 * R1 * L1 + R2 * R2 * L2)) / self.grid.voxel_m ** 3 / self._stride
-            support = np.count_nonzero(fit.upper_mask) + np.count_nonzero(fit.lower_mask)
+            support = fit.support
             first = fit
             dirs = (unit(fit.mid - root), unit(fit.end - fit.mid))
             folded = float(dirs[0] @ dirs[1]) < limit
@@ -470,7 +469,7 @@ class Tracker:
                 alt, alt_pts, alt_d2 = idx_free[alt[close]], free_pts.take(alt[close], axis=0), alt_d2.take(close)
                 fit2 = lb.fit_limb(alt_pts, root, out_dir, prev_dirs=None, mode="paper", **kw)
                 folded2 = float(unit(fit2.mid - root) @ unit(fit2.end - fit2.mid)) < limit
-                support2 = np.count_nonzero(fit2.upper_mask) + np.count_nonzero(fit2.lower_mask)
+                support2 = fit2.support
                 if (folded and not folded2) or (folded == folded2 and support2 > support):
                     fit, sel, limb_pts, dd = fit2, alt, alt_pts, alt_d2
             if prev_dirs is not None and cfg.limb_reach_retry > 0 and len(sel):
@@ -481,7 +480,7 @@ class Tracker:
                     fdir = unit(limb_pts[far] - root, fallback=out_dir)
                     fit2 = lb.fit_limb(limb_pts, root, out_dir, prev_dirs=(fdir, fdir), mode="tracked", **kw)
                     moved = float(np.linalg.norm(fit2.end - fit.end)) / (L1 + L2)
-                    if lb.takes_retry(support, np.count_nonzero(fit2.upper_mask) + np.count_nonzero(fit2.lower_mask), moved,
+                    if lb.takes_retry(support, fit2.support, moved,
                                       margin=cfg.limb_reach_retry_margin):
                         fit = fit2
             mid_j, end_j = fit.mid, fit.end
