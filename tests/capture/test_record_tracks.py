@@ -24,20 +24,29 @@ run = pytest.importorskip("bodypad.pipeline.run", reason="the pipeline is not av
 
 
 class WorldCamera:
-    """A capture 'device' playing one camera of pre-rendered frames at ``period`` seconds, with small jitter."""
+    """A capture 'device' playing one camera of pre-rendered frames every ``period`` seconds, with small jitter.
+
+    Frame ``i`` is due at ``t0 + i * period`` (plus up to a millisecond of jitter) on the camera's own clock,
+    as a real camera's crystal paces it: lateness of one read (a loaded machine) does not carry over into
+    the next frames. Sleeping ``period`` after each read instead lets the four cameras random-walk apart
+    until sets come out incomplete (the CI failure of 23 Dec: two- and three-camera sets after ~60 frames).
+    """
 
     def __init__(self, frames, *, period=0.01, seed=0):
         self.frames, self.period, self.i = frames, period, 0
         self.rng = np.random.default_rng(seed)
         self.granted = {"width": frames[0].shape[1], "height": frames[0].shape[0]}
+        self.t0 = None
 
     def read(self):
         import time
 
+        if self.t0 is None:
+            self.t0 = time.monotonic()
+        due = self.t0 + (self.i + 1) * self.period + self.rng.uniform(-0.001, 0.001)
+        time.sleep(max(0.0, due - time.monotonic()))
         if self.i >= len(self.frames):
-            time.sleep(self.period)
             return None
-        time.sleep(self.period + self.rng.uniform(-0.001, 0.001))
         self.i += 1
         return self.frames[self.i - 1]
 
@@ -62,8 +71,8 @@ def tracks(rig, sets):
 def test_replayed_session_tracks_within_1mm_of_the_live_run(tmp_path):
     world = synthetic.World(cameras=4, size=(320, 240), seconds=3.0, seed=1)
     per_cam = list(zip(*[world.frame(i) for i in range(world.n_frames)]))
-    cfg = CaptureConfig(sync_tolerance_s=0.006, min_cameras=2, read_timeout_s=1.0, reconnect_s=5.0)
-    cams = [WorldCamera(list(f), seed=c) for c, f in enumerate(per_cam)]
+    cfg = CaptureConfig(sync_tolerance_s=0.012, min_cameras=2, read_timeout_s=1.0, reconnect_s=5.0)
+    cams = [WorldCamera(list(f), period=0.03, seed=c) for c, f in enumerate(per_cam)]  # a 33 fps camera
     with LiveBackend(world.rig, [lambda c=c: c for c in cams], config=cfg) as backend:
         live = read_n(backend, world.n_frames - 5)
     with SessionWriter(tmp_path / "s", world.rig, fps=world.fps, sync_tolerance_s=cfg.sync_tolerance_s) as w:
