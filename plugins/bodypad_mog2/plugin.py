@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Callable
 
+import logging
+
 import cv2
 import numpy as np
 
@@ -12,7 +14,9 @@ from bodypad.camera import Camera
 from bodypad.models.config.segment import SegmentConfig
 from bodypad_mog2.clip import ClipModeExtractor
 
-__all__ = ["bodypad_register_foreground", "Mog2Extractor"]
+__all__ = ["bodypad_register_foreground", "Mog2Extractor", "mog2_compiled"]
+
+log = logging.getLogger(__name__)
 
 
 class Mog2Extractor:
@@ -33,8 +37,10 @@ class Mog2Extractor:
         self.camera = camera
         self.config = config
         self.tile = int(config.roi.tile_px)
+        self.compiled = mog2_compiled(config.mog2_kernels)
         self._size: tuple[int, int] | None = None    # (w, h) of the frames, set by the first apply
         self._models: list[list[cv2.BackgroundSubtractorMOG2]] = []
+        self._gmm = None                             # the compiled models (bodypad_mog2.gmm.TiledGmm), if used
         self._bg: np.ndarray | None = None           # background image, refreshed per tile
         self._bg_ok: np.ndarray | None = None        # (rows, cols) bool: tile's background read
 
@@ -50,9 +56,16 @@ class Mog2Extractor:
             return
         t = self.tile
         self._size = (w, h)
-        self._models = [[self._make() for _ in range(0, w, t)] for _ in range(0, h, t)]
+        if self.compiled:
+            from bodypad_mog2.gmm import TiledGmm
+
+            c = self.config
+            self._gmm = TiledGmm(w, h, t, history=c.history, var_threshold=c.var_threshold, mixtures=c.mixtures,
+                                 var_min=c.var_min)
+        else:
+            self._models = [[self._make() for _ in range(0, w, t)] for _ in range(0, h, t)]
         self._bg = None
-        self._bg_ok = np.zeros((len(self._models), len(self._models[0])), bool)
+        self._bg_ok = np.zeros((-(-h // t), -(-w // t)), bool)
 
     def _tiles(self, x0: int, y0: int, x1: int, y1: int):
         t = self.tile
@@ -90,6 +103,11 @@ class Mog2Extractor:
         next(self._tiles(x0, y0, x0 + w, y0 + h), None)  # checks the region is on the grid (before its first tile)
         r0, q0 = y0 // t, x0 // t
         rows, cols = -(-h // t), -(-w // t)
+        if self._gmm is not None:
+            sel = np.argwhere(tiles[:rows, :cols]) if tiles is not None else np.argwhere(np.ones((rows, cols), bool))
+            sel += (r0, q0)
+            self._gmm.apply(image, x0, y0, np.ascontiguousarray(sel, np.int64), rate, out)
+            return out
         # Python ints (argwhere's rows are arrays, slow to index with), and MOG2 writes each tile's mask straight
         # into its part of ``out`` (``fgmask``: OpenCV fills a view of the right size and type in place)
         todo = np.argwhere(tiles[:rows, :cols]).tolist() if tiles is not None else np.ndindex(rows, cols)
@@ -100,7 +118,7 @@ class Mog2Extractor:
             got = models[r0 + r][q0 + q].apply(image[y:y + t, x:x + t], fgmask=view, learningRate=rate)
             if got is not view:  # pragma: no cover - OpenCV made its own array after all
                 view[...] = got
-        if rate > 0:
+        if rate != 0:  # a negative rate is OpenCV's own schedule: it learns too
             if tiles is None:
                 self._bg_ok[r0:r0 + rows, q0:q0 + cols] = False  # type: ignore[index]
             else:
@@ -121,6 +139,9 @@ class Mog2Extractor:
         w, h = self._size
         if self._bg is None:
             self._bg = np.zeros((h, w, 3), np.uint8)
+        if self._gmm is not None:
+            self._gmm.background(x0, y0, x1, y1, self._bg[y0:y1, x0:x1])
+            return self._bg[y0:y1, x0:x1]
         t = self.tile
         for r, q, _, _ in self._tiles(x0, y0, x1, y1):
             if not self._bg_ok[r, q]:  # type: ignore[index]
@@ -137,8 +158,34 @@ class Mog2Extractor:
     def reset(self) -> None:
         self._size = None
         self._models = []
+        self._gmm = None
         self._bg = None
         self._bg_ok = None
+
+
+def mog2_compiled(choice: str) -> bool:
+    """Whether ``segment.mog2_kernels`` runs the compiled models (:mod:`bodypad_mog2.gmm`) or OpenCV's.
+
+    ``"auto"``: compiled when numba imports, OpenCV's otherwise (with a warning); ``"compiled"`` without
+    numba is a :class:`bodypad.errors.ConfigError` naming the field.
+    """
+    if choice == "opencv":
+        return False
+    try:
+        from bodypad_mog2.gmm import warm_up
+    except ImportError as e:
+        if choice == "compiled":
+            from bodypad.errors import ConfigError
+
+            raise ConfigError(f"the compiled MOG2 needs numba, which cannot be imported ({e}); install it "
+                              "(pip install numba) or set segment.mog2_kernels to 'opencv' or 'auto'",
+                              field="segment.mog2_kernels", expected="'opencv' or 'auto' without numba",
+                              got="'compiled'") from e
+        log.warning("segment.mog2_kernels 'auto': numba cannot be imported (%s); OpenCV's MOG2 is used "
+                    "(the same masks, slower)", e)
+        return False
+    warm_up()
+    return True
 
 
 @bodypad.hookimpl
