@@ -4,19 +4,16 @@ from __future__ import annotations
 
 from typing import Callable
 
-import logging
-
 import cv2
 import numpy as np
 
 import bodypad
 from bodypad.camera import Camera
 from bodypad.models.config.segment import SegmentConfig
+from bodypad.pipeline.segment_compiled import load_compiled
 from bodypad_mog2.clip import ClipModeExtractor
 
 __all__ = ["bodypad_register_foreground", "Mog2Extractor", "mog2_compiled"]
-
-log = logging.getLogger(__name__)
 
 
 class Mog2Extractor:
@@ -37,7 +34,7 @@ class Mog2Extractor:
         self.camera = camera
         self.config = config
         self.tile = int(config.roi.tile_px)
-        self.compiled = mog2_compiled(config.mog2_kernels)
+        self.compiled = mog2_compiled(config.kernels)
         self._size: tuple[int, int] | None = None    # (w, h) of the frames, set by the first apply
         self._models: list[list[cv2.BackgroundSubtractorMOG2]] = []
         self._gmm = None                             # the compiled models (bodypad_mog2.gmm.TiledGmm), if used
@@ -164,28 +161,12 @@ class Mog2Extractor:
 
 
 def mog2_compiled(choice: str) -> bool:
-    """Whether ``segment.mog2_kernels`` runs the compiled models (:mod:`bodypad_mog2.gmm`) or OpenCV's.
+    """Whether ``segment.kernels`` runs the compiled models (:mod:`bodypad_mog2.gmm`) or OpenCV's.
 
     ``"auto"``: compiled when numba imports, OpenCV's otherwise (with a warning); ``"compiled"`` without
     numba is a :class:`bodypad.errors.ConfigError` naming the field.
     """
-    if choice == "opencv":
-        return False
-    try:
-        from bodypad_mog2.gmm import warm_up
-    except ImportError as e:
-        if choice == "compiled":
-            from bodypad.errors import ConfigError
-
-            raise ConfigError(f"the compiled MOG2 needs numba, which cannot be imported ({e}); install it "
-                              "(pip install numba) or set segment.mog2_kernels to 'opencv' or 'auto'",
-                              field="segment.mog2_kernels", expected="'opencv' or 'auto' without numba",
-                              got="'compiled'") from e
-        log.warning("segment.mog2_kernels 'auto': numba cannot be imported (%s); OpenCV's MOG2 is used "
-                    "(the same masks, slower)", e)
-        return False
-    warm_up()
-    return True
+    return load_compiled(choice, "bodypad_mog2.gmm", "MOG2 models") is not None
 
 
 @bodypad.hookimpl

@@ -18,8 +18,8 @@ plugin = pytest.importorskip("bodypad_mog2.plugin", reason="the mog2 plugin is n
 
 
 def pair(**kw):
-    cv = plugin.Mog2Extractor(None, SegmentConfig(mog2_kernels="opencv", **kw))
-    nb = plugin.Mog2Extractor(None, SegmentConfig(mog2_kernels="compiled", **kw))
+    cv = plugin.Mog2Extractor(None, SegmentConfig(kernels="opencv", **kw))
+    nb = plugin.Mog2Extractor(None, SegmentConfig(kernels="compiled", **kw))
     assert not cv.compiled and nb.compiled
     return cv, nb
 
@@ -106,7 +106,7 @@ def test_the_segmenters_masks_are_the_same_with_either_model(registry_world):
     world, frames_, pm = registry_world
     out = {}
     for impl in ("opencv", "compiled"):
-        seg = Segmenter(world.rig, SegmentConfig(mog2_kernels=impl), pm)
+        seg = Segmenter(world.rig, SegmentConfig(kernels=impl), pm)
         out[impl] = [[m.copy() for m in seg.apply(list(imgs))] for imgs in frames_]
     fg = 0
     for a, b in zip(out["opencv"], out["compiled"]):
@@ -129,7 +129,7 @@ def test_compiled_without_numba_is_a_config_error_naming_the_field(monkeypatch, 
     monkeypatch.setitem(sys.modules, "bodypad_mog2.gmm", None)      # import fails as without numba
     with pytest.raises(ConfigError) as e:
         plugin.mog2_compiled("compiled")
-    assert e.value.field == "segment.mog2_kernels"
+    assert e.value.field == "segment.kernels"
     assert plugin.mog2_compiled("auto") is False
     assert "numba cannot be imported" in caplog.text
     assert plugin.mog2_compiled("opencv") is False

@@ -49,6 +49,7 @@ from bodypad.camera import Camera
 from bodypad.errors import BodypadInputError
 from bodypad.models.camera import Rig
 from bodypad.models.config.segment import SegmentConfig
+from bodypad.pipeline.segment_compiled import compiled_loops
 from bodypad.pipeline.segment_regions import image_scale, player_mask
 from bodypad.pipeline.segment_roi import Box, active_tiles, bounding_box, grow_box, near_inactive
 from bodypad.pipeline.segment_shadow import shadow_mask
@@ -274,6 +275,7 @@ class Segmenter:
         self.cameras = [Camera.from_spec(c) for c in rig.cameras]
         self._views = [_View(rng=np.random.default_rng(c)) for c in range(len(self.cameras))]
         self._frozen = False
+        self._compiled = compiled_loops(self.config.kernels)   # segment.kernels: the shadow test's loop
         self.frame = 0
         self._stagger()
 
@@ -480,7 +482,7 @@ class Segmenter:
             v.background_age = 10 ** 9
         sh = None
         if cfg.shadow.enabled and v.background is not None:
-            sh = shadow_mask(feed, v.background[y0:y1, x0:x1], fg > 0, cfg.shadow)
+            sh = shadow_mask(feed, v.background[y0:y1, x0:x1], fg > 0, cfg.shadow, compiled=self._compiled)
             fg[sh] = 0
         prev = v.last[y0:y1, x0:x1] if v.last is not None else None  # continuity: regions continuing it seed too
         return player_mask(fg, cfg.regions, scale, previous=prev), feed, sh

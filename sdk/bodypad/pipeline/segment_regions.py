@@ -169,10 +169,9 @@ def fill_small_holes(mask: np.ndarray, max_area: float) -> np.ndarray:
     if max_area <= 0:
         return mask
     # Enclosed holes lie inside the foreground's bounding box: work on that crop only (speed).
-    pts = cv2.findNonZero(mask)
-    if pts is None:
+    x, y, bw, bh = cv2.boundingRect(mask)   # the nonzero pixels' rectangle (a uint8 image: no point list)
+    if bw == 0:
         return mask
-    x, y, bw, bh = cv2.boundingRect(pts)
     if bw < mask.shape[1] or bh < mask.shape[0]:
         x0, y0 = max(0, x - 1), max(0, y - 1)
         x1, y1 = min(mask.shape[1], x + bw + 1), min(mask.shape[0], y + bh + 1)

@@ -43,13 +43,16 @@ def shadow_scores(pixels: np.ndarray, background: np.ndarray) -> tuple[np.ndarra
     return a, chroma
 
 
-def shadow_mask(image: np.ndarray, background: np.ndarray, candidates: np.ndarray, config: ShadowConfig) -> np.ndarray:
+def shadow_mask(image: np.ndarray, background: np.ndarray, candidates: np.ndarray, config: ShadowConfig, *,
+                compiled: bool = False) -> np.ndarray:
     """Which foreground candidates are shadows.
 
     :param image: (H, W, 3) uint8 current frame.
     :param background: (H, W, 3) uint8 or float background estimate, same frame.
     :param candidates: (H, W) bool (or nonzero uint8) foreground candidates.
     :param config: thresholds (:class:`ShadowConfig`).
+    :param compiled: run the test on the box as one compiled loop over the candidates
+        (:mod:`bodypad.pipeline.segment_compiled`; uint8 images only; the same result to the bit).
     :return: (H, W) bool, True where a candidate pixel is a shadow (always a
         subset of ``candidates``).
 
@@ -63,10 +66,9 @@ def shadow_mask(image: np.ndarray, background: np.ndarray, candidates: np.ndarra
     if not config.enabled:
         return out
     cand = candidates.view(np.uint8) if candidates.dtype == bool else candidates
-    pts = cv2.findNonZero(cand)
-    if pts is None:
+    x, y, w, h = cv2.boundingRect(cand)   # the candidates' rectangle (a uint8 image: no point list)
+    if w == 0:
         return out
-    x, y, w, h = cv2.boundingRect(pts)
     sl = (slice(y, y + h), slice(x, x + w))
     if w * h < 64:  # tiny: OpenCV would take a ≤ 4-element array for a scalar
         ys, xs = np.nonzero(cand)
@@ -78,6 +80,15 @@ def shadow_mask(image: np.ndarray, background: np.ndarray, candidates: np.ndarra
         return out
     i = np.ascontiguousarray(image[sl])
     b = np.ascontiguousarray(background[sl])
+    if compiled and i.dtype == np.uint8 and b.dtype == np.uint8:
+        from bodypad.pipeline._segment_nb import shadow_box
+
+        ok = np.empty((h, w), np.uint8)
+        f = np.float32
+        shadow_box(i, b, np.ascontiguousarray(cand[sl]), ok, f(config.min_ratio), f(config.max_ratio),
+                   f(3.0 * float(config.min_background) ** 2), f(float(config.max_chroma) ** 2))
+        out[sl] = ok > 0
+        return out
     if b.dtype != i.dtype:
         b = b.astype(np.float32)
         i = i.astype(np.float32)

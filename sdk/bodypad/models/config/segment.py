@@ -156,13 +156,14 @@ class SegmentConfig(StrictModel):
     blur_px: int = Field(default=3, ge=0, le=15,
                          description="Gaussian pre-blur kernel (odd, px; 0/1 = none) against sensor noise, "
                                      "so the per-pixel test can be tighter.")
-    mog2_kernels: Literal["auto", "opencv", "compiled"] = Field(
+    kernels: Literal["auto", "opencv", "compiled"] = Field(
         default="auto",
-        description="How the 'mog2' extractor's models run: 'opencv' (cv2.BackgroundSubtractorMOG2, one per tile), "
-                    "'compiled' (the same algorithm compiled by numba over all of a frame's tiles at once: OpenCV's "
-                    "masks and background to the bit while learning; detection at rate 0 reads the model without "
-                    "OpenCV's no-op weight renormalisation, ~2.5x faster; an error when numba cannot be imported), or "
-                    "'auto' (compiled when numba imports, OpenCV's otherwise).")
+        description="How the segmenter's per-pixel loops run (the 'mog2' models and the shadow test): 'opencv' "
+                    "(OpenCV's calls: cv2.BackgroundSubtractorMOG2 per tile, whole-plane arithmetic), 'compiled' "
+                    "(the same algorithms compiled by numba, one pass over the pixels that need it: the same masks "
+                    "to the bit; MOG2's detection at rate 0 reads the model without OpenCV's no-op weight "
+                    "renormalisation; an error when numba cannot be imported), or 'auto' (compiled when numba "
+                    "imports, OpenCV's otherwise).")
     history: int = Field(default=500, ge=10, description="MOG2 history, frames.")
     mixtures: int = Field(default=3, ge=1, le=8,
                           description="MOG2 Gaussians per pixel (OpenCV's default is 5; 3 gave the same masks on "
