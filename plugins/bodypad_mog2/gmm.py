@@ -261,11 +261,16 @@ class TiledGmm:
 
 
 def warm_up() -> None:
-    """Compile (or load from numba's cache) every kernel on a tiny frame, so no camera frame pays for it."""
+    """Compile (or load from numba's cache) every kernel on a tiny frame, so no camera frame pays for it: each
+    in both array layouts it meets (a whole image is C-contiguous, a region's crop of it is not; numba compiles
+    one version per layout — ``tests/segment/test_gmm.py`` checks that a segmenter's frames add none)."""
     g = TiledGmm(8, 8, 4, history=500, var_threshold=6.0, mixtures=3, var_min=4.0)
-    img = np.zeros((8, 8, 3), np.uint8)
-    out = np.empty((8, 8), np.uint8)
+    whole = np.zeros((8, 16, 3), np.uint8)
     tiles = np.array([[0, 0], [0, 1], [1, 0], [1, 1]], np.int64)
-    g.apply(img, 0, 0, tiles, 0.5, out)
-    g.apply(img, 0, 0, tiles, 0.0, out)
-    g.background(0, 0, 8, 8, np.empty((8, 8, 3), np.uint8))
+    for img in (whole[:, :8], np.ascontiguousarray(whole[:, :8])):     # a crop (layout 'A'), a whole image
+        out = np.empty((8, 8), np.uint8)
+        g.apply(img, 0, 0, tiles, 0.5, out)
+        g.apply(img, 0, 0, tiles, 0.0, out)
+    bg = np.empty((8, 8, 3), np.uint8)
+    g.background(0, 0, 8, 8, bg)
+    g.background(0, 0, 4, 8, bg[:, :4])

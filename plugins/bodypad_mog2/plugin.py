@@ -41,6 +41,12 @@ class Mog2Extractor:
         self._bg: np.ndarray | None = None           # background image, refreshed per tile
         self._bg_ok: np.ndarray | None = None        # (rows, cols) bool: tile's background read
 
+    @classmethod
+    def prepare(cls, config: SegmentConfig) -> None:
+        """Compile (or load) the compiled models when ``config`` will use them: called by the segmenter when it
+        is made, so a camera's first frame does not pay for it."""
+        mog2_compiled(config.kernels)
+
     def _make(self) -> cv2.BackgroundSubtractorMOG2:
         m = cv2.createBackgroundSubtractorMOG2(history=self.config.history, varThreshold=self.config.var_threshold,
                                                detectShadows=False)

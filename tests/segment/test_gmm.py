@@ -133,3 +133,19 @@ def test_compiled_without_numba_is_a_config_error_naming_the_field(monkeypatch, 
     assert plugin.mog2_compiled("auto") is False
     assert "numba cannot be imported" in caplog.text
     assert plugin.mog2_compiled("opencv") is False
+
+
+def test_no_frame_pays_for_a_compilation(registry_world):
+    # numba compiles a kernel once per argument layout; warm_up must cover every layout a segmenter passes
+    # (whole images and regions' crops), or a worker stalls ~1 s mid-session (and its memory steps up).
+    from bodypad.pipeline import _segment_nb
+    from bodypad.pipeline.segment import Segmenter
+    from bodypad_mog2 import gmm
+
+    kernels = [gmm._learn, gmm._detect, gmm._background, _segment_nb.shadow_box]
+    world, frames_, pm = registry_world
+    seg = Segmenter(world.rig, SegmentConfig(kernels="compiled"), pm)     # warms both modules up
+    before = [list(k.signatures) for k in kernels]
+    for imgs in frames_:
+        seg.apply(list(imgs))
+    assert [list(k.signatures) for k in kernels] == before

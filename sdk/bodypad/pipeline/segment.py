@@ -89,8 +89,10 @@ class ForegroundExtractor(Protocol):
         ...
 
     # Optional: ``learns = False`` for extractors that ignore ``learning_rate`` (no selective
-    # update is attempted), ``prime(images)`` for a background estimated from a clip, and the
-    # RegionExtractor methods below for the region-of-interest path.
+    # update is attempted), ``prime(images)`` for a background estimated from a clip, the
+    # RegionExtractor methods below for the region-of-interest path, and on the factory a
+    # ``prepare(config)`` the segmenter calls when it is made (compile or load what the first frame
+    # would otherwise wait for).
 
 
 @runtime_checkable
@@ -270,6 +272,9 @@ class Segmenter:
 
             registry = make_plugin_manager()
         self._factory = registry.foreground_factory(self.config.method)
+        prepare = getattr(self._factory, "prepare", None)   # optional: compile / load before the first frame
+        if callable(prepare):
+            prepare(self.config)
         if self.config.threads > 0:
             cv2.setNumThreads(self.config.threads)  # process-wide: OpenCV has one thread pool
         self.cameras = [Camera.from_spec(c) for c in rig.cameras]
