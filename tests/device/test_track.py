@@ -56,3 +56,25 @@ def test_pose2sim_demo_is_tracked_close_to_its_reference(pose2sim_demo, tmp_path
     assert m["mean_of_medians_m"] <= 0.080, m
     assert set(m["per_point_median_m"]) == set(COMPARED)
     assert (tmp_path / "overlay.png").stat().st_size > 0
+
+
+def test_a_config_file_changes_only_what_it_names_of_the_recordings_segmentation(tmp_path):
+    # bodypad track's segmentation is SegmentConfig.for_recording() (background from the clip, no rim erosion);
+    # a config file that sets a fit option must keep it (it once brought the live camera's mog2 back), and one
+    # that sets segment fields replaces just those.
+    from bodypad.cli.track import recording_config
+    from bodypad.models.config.segment import SegmentConfig
+
+    rec = SegmentConfig.for_recording()
+    fit_only = tmp_path / "fit.toml"
+    fit_only.write_text("[fit]\nstature_to_the_voxel = true\n")
+    cfg, named = recording_config(fit_only)
+    assert cfg.segment == rec and named is None and cfg.fit.stature_to_the_voxel
+    assert recording_config(None) == (recording_config({})[0], None)
+    some = tmp_path / "seg.toml"
+    some.write_text("[segment]\nblur_px = 5\n[segment.regions]\nclose_px = 9\n")
+    cfg, named = recording_config(some)
+    assert (cfg.segment.method, cfg.segment.regions.grow_px) == (rec.method, rec.regions.grow_px) and named is None
+    assert (cfg.segment.blur_px, cfg.segment.regions.close_px) == (5, 9)
+    cfg, named = recording_config({"segment": {"method": "mog2", "regions": {"grow_px": 1.0}}})
+    assert named == "mog2" and cfg.segment.regions.grow_px == 1.0 and cfg.segment.regions.close_px == rec.regions.close_px

@@ -1,8 +1,9 @@
 """``bodypad track``: recorded multi-view videos + a calibration → track JSON Lines (CONVENTIONS §5–6).
 
 Every frame is processed in order (lock-step). No clean background plate is
-needed: unless a config file says otherwise, silhouettes come from a
-background estimated from the clip itself (``SegmentConfig.for_recording()``),
+needed: silhouettes come from a background estimated from the clip itself
+(``SegmentConfig.for_recording()``; a config file's own ``[segment]`` settings
+replace those it names, the rest stay the recording's),
 re-estimated once outside the player's hull; per frame only the player's
 part of the hull is kept and the masks are made to agree with it
 (:mod:`bodypad.pipeline.recording`); the fitter initialises from whatever
@@ -22,7 +23,7 @@ from urllib.parse import urlencode
 
 import numpy as np
 
-__all__ = ["register", "run", "track", "resolve_segmenter", "frame_record", "save_overlay"]
+__all__ = ["register", "run", "track", "resolve_segmenter", "recording_config", "overlay_set", "frame_record", "save_overlay"]
 
 log = logging.getLogger(__name__)
 
@@ -85,6 +86,36 @@ class _Bar:
             self.out.flush()
 
 
+def recording_config(config: Any = None) -> tuple[Any, str | None]:
+    """The pad config ``bodypad track`` runs with, and the extractor the config names itself (or None).
+
+    No clean plate: the recording's segmentation settings (background from the clip, no rim erosion:
+    ``SegmentConfig.for_recording()``) under whatever ``config`` (a file, a dict, a PadConfig or None) sets
+    itself; a config that only changes a fit option keeps them (before 23 Dec it brought the live camera's
+    segmentation back: 13 of 100 Pose2Sim frames tracked instead of 99-100).
+    """
+    from bodypad.models.config import load_config
+    from bodypad.models.config.segment import SegmentConfig
+
+    user = load_config(config)
+    cfg = user.model_copy(update={"segment": overlay_set(SegmentConfig.for_recording(), user.segment)})
+    named = "segment" in user.model_fields_set and "method" in user.segment.model_fields_set
+    return cfg, (user.segment.method if named else None)
+
+
+def overlay_set(base: Any, given: Any) -> Any:
+    """``base`` (a pydantic model) with the fields ``given`` (the same model type) explicitly sets — read from a
+    file, passed to the constructor or assigned — replacing base's, nested models field by field."""
+    from pydantic import BaseModel
+
+    update = {}
+    for name in given.model_fields_set:
+        mine, theirs = getattr(base, name), getattr(given, name)
+        both = isinstance(mine, BaseModel) and type(mine) is type(theirs)
+        update[name] = overlay_set(mine, theirs) if both else theirs
+    return base.model_copy(update=update)
+
+
 def resolve_segmenter(name: str | None, registry: Any, *, configured: str | None = None) -> str:
     """The foreground extractor ``bodypad track`` uses: ``name``, or for ``'auto'`` / None the best one installed.
 
@@ -132,19 +163,15 @@ def track(calibration: Path, videos: list[Path], *, config: Any = None, grammar:
 
     Raises :class:`bodypad.SourceError` / :class:`bodypad.RigError` for bad inputs.
     """
-    from bodypad.models.config import load_config
-    from bodypad.models.config.segment import SegmentConfig
     from bodypad.pipeline.interpret import make_interpreter
     from bodypad.pipeline.recording import RecordingSegmenter, RecordingStages, prime_from_clip
     from bodypad.pipeline.run import Pipeline
     from bodypad.pipeline.types import FrameResult
     from bodypad.plugins import make_plugin_manager
 
-    cfg = load_config(config)
+    cfg, configured = recording_config(config)
     reg = registry if registry is not None else make_plugin_manager()
-    if config is None:  # no clean plate: background from the clip, no rim erosion (SegmentConfig.for_recording)
-        cfg = cfg.model_copy(update={"segment": SegmentConfig.for_recording()})
-    method = resolve_segmenter(segmenter, reg, configured=cfg.segment.method if config is not None else None)
+    method = resolve_segmenter(segmenter, reg, configured=configured)
     if method != cfg.segment.method:
         cfg = cfg.model_copy(update={"segment": cfg.segment.model_copy(update={"method": method})})
     log.info("bodypad track: foreground extractor %r", method)
