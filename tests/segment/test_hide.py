@@ -43,12 +43,24 @@ def _band(seed, hidden_frac, shape=(32, 640)):
     return img, bg, hidden
 
 
+def _compiled_available():
+    from bodypad.pipeline.segment_compiled import compiled_loops
+
+    try:
+        return compiled_loops("compiled")
+    except Exception:  # noqa: BLE001 - no numba: the compiled variant is skipped below
+        return False
+
+
 @pytest.mark.parametrize("seed,frac", [(0, 0.1), (1, 0.35), (2, 0.9), (3, 1.0), (4, 0.0)])
 @pytest.mark.parametrize("noise", [True, False])
-def test_hide_equals_the_plain_expressions(seed, frac, noise):
+@pytest.mark.parametrize("compiled", [False, True])
+def test_hide_equals_the_plain_expressions(seed, frac, noise, compiled):
+    if compiled and not _compiled_available():
+        pytest.skip("the compiled loops need numba")
     img, bg, hidden = _band(seed, frac)
     r1, r2 = (np.random.default_rng(seed), np.random.default_rng(seed)) if noise else (None, None)
-    fast, plain = _hide(img, bg, hidden, r1, 1000), _plain(img, bg, hidden, r2, 1000)
+    fast, plain = _hide(img, bg, hidden, r1, 1000, compiled=compiled), _plain(img, bg, hidden, r2, 1000)
     assert fast.dtype == np.uint8 and fast.shape == img.shape
     assert np.array_equal(fast, plain)
     if noise:  # the same draws were taken: the generators are in the same state afterwards
@@ -57,10 +69,13 @@ def test_hide_equals_the_plain_expressions(seed, frac, noise):
             assert not np.array_equal(fast[hidden], bg[hidden])  # noise and gain were applied
 
 
-def test_hide_of_a_non_contiguous_crop():
+@pytest.mark.parametrize("compiled", [False, True])
+def test_hide_of_a_non_contiguous_crop(compiled):
+    if compiled and not _compiled_available():
+        pytest.skip("the compiled loops need numba")
     img, bg, hidden = _band(5, 0.4, shape=(40, 700))
     crop, bgc, hc = img[4:36, 30:670], bg[4:36], hidden[4:36, 30:670]  # a crop of a bigger (blurred) image
     bgc = np.ascontiguousarray(bg[4:36, 30:670])
-    out = _hide(crop, bgc, hc, np.random.default_rng(9))
+    out = _hide(crop, bgc, hc, np.random.default_rng(9), compiled=compiled)
     assert np.array_equal(out, _plain(np.ascontiguousarray(crop), bgc, hc, np.random.default_rng(9)))
     assert np.shares_memory(out, img) is False

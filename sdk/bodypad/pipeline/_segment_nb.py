@@ -32,7 +32,53 @@ def shadow_box(image, background, cand, out, lo, hi, min_bb, chroma2):
                 out[y, x] = 255
 
 
+@nb.njit(cache=True, nogil=True)
+def _median(x):
+    """``segment.median_of``: the middle element, or the two middle ones' float32 mean (numpy's ``np.median``)."""
+    n = len(x)
+    s = np.sort(x)
+    h = n // 2
+    if n % 2:
+        return s[h]
+    return (s[h - 1] + s[h]) / f32(2.0)
+
+
+@nb.njit(cache=True, nogil=True)
+def hide_stats(ip, bgp, seen):
+    """``segment._hide``'s per-channel brightness ratio and noise scale from the visible sample ``seen`` (flat
+    pixel indices into the (N, 3) uint8 rows ``ip`` and ``bgp``): (ratio, sd), float32 (3,) each."""
+    n = len(seen)
+    ratio = np.empty(3, np.float32)
+    sd = np.empty(3, np.float32)
+    r = np.empty(n, np.float32)
+    d = np.empty(n, np.float32)
+    for k in range(3):
+        for j in range(n):
+            r[j] = f32(ip[seen[j], k]) / max(f32(bgp[seen[j], k]), f32(1.0))
+        ratio[k] = _median(r)
+        for j in range(n):
+            d[j] = f32(ip[seen[j], k]) - f32(bgp[seen[j], k]) * ratio[k]
+        centre = _median(d)
+        for j in range(n):
+            d[j] = abs(d[j] - centre)
+        sd[k] = f32(1.4826) * _median(d)
+    return ratio, sd
+
+
+@nb.njit(cache=True, nogil=True)
+def hide_put(o, bgp, hid, noise, ratio, sd):
+    """``o[hid, k] = clip(rint(bgp[hid, k]·ratio[k] + noise[:, k]·sd[k]), 0, 255)`` in float32, as ``_hide``."""
+    for j in range(len(hid)):
+        p = hid[j]
+        for k in range(3):
+            v = f32(bgp[p, k]) * ratio[k] + noise[j, k] * sd[k]
+            o[p, k] = np.uint8(min(max(np.rint(v), f32(0.0)), f32(255.0)))
+
+
 def warm_up() -> None:
     """Compile (or load from numba's cache) the kernels on a tiny input, so no frame pays for it."""
     a = np.zeros((2, 2, 3), np.uint8)
     shadow_box(a, a, np.ones((2, 2), np.uint8), np.empty((2, 2), np.uint8), f32(0.5), f32(0.95), f32(3.0), f32(0.01))
+    rows = np.zeros((4, 3), np.uint8)
+    ratio, sd = hide_stats(rows, rows, np.arange(3, dtype=np.int64))
+    hide_put(rows.copy(), rows, np.arange(2, dtype=np.int64), np.zeros((2, 3), np.float32), ratio, sd)

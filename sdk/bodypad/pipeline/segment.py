@@ -199,7 +199,7 @@ class _View:
 
 
 def _hide(image: np.ndarray, background: np.ndarray, hidden: np.ndarray, rng: np.random.Generator | None,
-          sample: int = 1000) -> np.ndarray:
+          sample: int = 1000, *, compiled: bool = False) -> np.ndarray:
     """A copy of ``image`` whose ``hidden`` pixels show the background (what the model is taught there).
 
     With ``rng``, the background as the visible pixels show it on this frame:
@@ -226,6 +226,12 @@ def _hide(image: np.ndarray, background: np.ndarray, hidden: np.ndarray, rng: np
         return out
     seen = seen[::max(1, len(seen) // sample)]   # gather only the sample, not every visible pixel
     ip = image.reshape(-1, nc)
+    if compiled and nc == 3:   # segment.kernels: the same statistics and pixels in two compiled passes
+        from bodypad.pipeline._segment_nb import hide_put, hide_stats
+
+        ratio, sd = hide_stats(ip, bgp, np.ascontiguousarray(seen))   # (a strided view: another numba type)
+        hide_put(o, bgp, hid, rng.standard_normal((len(hid), nc), dtype=np.float32), ratio, sd)
+        return out
     i_s = [ip[:, k].take(seen).astype(np.float32) for k in range(nc)]
     b_s = [bgp[:, k].take(seen).astype(np.float32) for k in range(nc)]
     ratio = np.array([median_of(i / np.maximum(b, 1.0)) for i, b in zip(i_s, b_s)], np.float32)
@@ -529,7 +535,7 @@ class Segmenter:
                     near = cv2.dilate(last[a0:a1], d)[y0 - a0:y0 - a0 + (y1 - y0)] > 0
                     if near.any():
                         teach = _hide(teach, v.background[y0:y1], near, v.rng if cfg.hidden_noise else None,  # type: ignore[index]
-                                      cfg.hidden_sample)
+                                      cfg.hidden_sample, compiled=self._compiled)
                 v.extractor.apply_region(teach, 0, y0, learning_rate=lr)
                 bg = v.extractor.background_region(0, y0, w, y1)   # the band's background moved a little
                 if bg is not None and v.background is not None:
@@ -555,7 +561,7 @@ class Segmenter:
         if v.last is not None and v.box is not None:
             protect = cv2.dilate(v.last, _disc(cfg.protect_px * scale)) > 0
             teach = _hide(feed, v.background, protect, v.rng if cfg.hidden_noise else None,  # type: ignore[arg-type]
-                          cfg.hidden_sample)
+                          cfg.hidden_sample, compiled=self._compiled)
         v.extractor.apply(teach, learning_rate=min(1.0, rate * cfg.update_every))
         v.background_age = 10 ** 9
 
