@@ -36,11 +36,11 @@ def shadow_box(image, background, cand, out, lo, hi, min_bb, chroma2):
 def _median(x):
     """``segment.median_of``: the middle element, or the two middle ones' float32 mean (numpy's ``np.median``)."""
     n = len(x)
-    s = np.sort(x)
     h = n // 2
+    p = np.partition(x, h)          # numba's np.sort is ~12x slower than its partition on a few thousand
     if n % 2:
-        return s[h]
-    return (s[h - 1] + s[h]) / f32(2.0)
+        return p[h]
+    return (p[:h].max() + p[h]) / f32(2.0)   # the (h-1)-th element is the largest of those before the h-th
 
 
 @nb.njit(cache=True, nogil=True)
