@@ -24,6 +24,8 @@ __all__ = ["compiled_loops", "load_compiled"]
 
 log = logging.getLogger(__name__)
 
+_WARM: set[str] = set()   # modules whose kernels this process has compiled or loaded already
+
 
 def compiled_loops(choice: str) -> bool:
     """Whether ``segment.kernels`` (``choice``) runs the segmenter's compiled loops; compiles (or loads) them if so."""
@@ -47,5 +49,7 @@ def load_compiled(choice: str, module: str, what: str) -> Any:
         log.warning("segment.kernels 'auto': numba cannot be imported (%s); the %s run on OpenCV "
                     "(the same masks, slower)", e, what)
         return None
-    kernels.warm_up()
+    if module not in _WARM:   # once a process: every extractor and segmenter asks (one per camera)
+        kernels.warm_up()
+        _WARM.add(module)
     return kernels
