@@ -104,16 +104,23 @@ def test_the_segmenters_masks_are_the_same_with_either_model(registry_world):
     from bodypad.pipeline.segment import Segmenter
 
     world, frames_, pm = registry_world
-    out = {}
+    out, shadows = {}, {}
     for impl in ("opencv", "compiled"):
         seg = Segmenter(world.rig, SegmentConfig(kernels=impl), pm)
-        out[impl] = [[m.copy() for m in seg.apply(list(imgs))] for imgs in frames_]
-    fg = 0
+        out[impl], shadows[impl] = [], []
+        for imgs in frames_:
+            out[impl].append([m.copy() for m in seg.apply(list(imgs))])
+            shadows[impl].append([seg.last_shadow(c) for c in range(len(imgs))])
+    fg = dark = 0
     for a, b in zip(out["opencv"], out["compiled"]):
         for x, y in zip(a, b):
             assert np.array_equal(x, y)
             fg += int(y.sum())
-    assert fg > 0
+    for a, b in zip(shadows["opencv"], shadows["compiled"]):   # the cross-view check's candidates
+        for x, y in zip(a, b):
+            assert (x is None) == (y is None) and (x is None or np.array_equal(x, y))
+            dark += 0 if y is None else int(y.sum())
+    assert fg > 0 and dark > 0
 
 
 @pytest.fixture(scope="module")
@@ -143,7 +150,7 @@ def test_no_frame_pays_for_a_compilation(registry_world):
     from bodypad_mog2 import gmm
 
     kernels = [gmm._learn, gmm._detect, gmm._background, _segment_nb.shadow_box, _segment_nb.hide_stats,
-               _segment_nb.hide_put]
+               _segment_nb.hide_put, _segment_nb.shadow_dark]
     world, frames_, pm = registry_world
     seg = Segmenter(world.rig, SegmentConfig(kernels="compiled"), pm)     # warms both modules up
     before = [list(k.signatures) for k in kernels]

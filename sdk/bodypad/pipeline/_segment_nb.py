@@ -75,6 +75,38 @@ def hide_put(o, bgp, hid, noise, ratio, sd):
             o[p, k] = np.uint8(min(max(np.rint(v), f32(0.0)), f32(255.0)))
 
 
+@nb.njit(cache=True, nogil=True)
+def shadow_dark(work, background, gain, use_gain, sh, band, mask, x0, y0, max_ratio, full):
+    """``Segmenter._shadow_full``'s test over the box at (x0, y0): ``full[y0 + y, x0 + x] = True`` where the box's
+    shadow-removed candidate ``sh`` lies in ``band``, outside ``mask``, and its colour (divided by ``gain`` with
+    ``use_gain``; float32) is darker than the background's: ``(i·b) <= max_ratio · max(b·b, 1)``, the dot
+    products summed left to right in float32 (numpy's ``sum(axis=1)`` of three). Returns how many were set."""
+    h, w = sh.shape
+    n = 0
+    for y in range(h):
+        for x in range(w):
+            if sh[y, x] == 0 or band[y, x] == 0 or mask[y, x] != 0:
+                continue
+            yy = y0 + y
+            xx = x0 + x
+            i0 = f32(work[yy, xx, 0])
+            i1 = f32(work[yy, xx, 1])
+            i2 = f32(work[yy, xx, 2])
+            if use_gain:
+                i0 = i0 / gain[0]
+                i1 = i1 / gain[1]
+                i2 = i2 / gain[2]
+            b0 = f32(background[yy, xx, 0])
+            b1 = f32(background[yy, xx, 1])
+            b2 = f32(background[yy, xx, 2])
+            ib = (i0 * b0 + i1 * b1) + i2 * b2
+            bb = (b0 * b0 + b1 * b1) + b2 * b2
+            if ib <= max_ratio * max(bb, f32(1.0)):
+                full[yy, xx] = True
+                n += 1
+    return n
+
+
 def warm_up() -> None:
     """Compile (or load from numba's cache) the kernels on a tiny input, so no frame pays for it."""
     a = np.zeros((2, 2, 3), np.uint8)
@@ -82,3 +114,5 @@ def warm_up() -> None:
     rows = np.zeros((4, 3), np.uint8)
     ratio, sd = hide_stats(rows, rows, np.arange(3, dtype=np.int64))
     hide_put(rows.copy(), rows, np.arange(2, dtype=np.int64), np.zeros((2, 3), np.float32), ratio, sd)
+    m = np.zeros((2, 2), np.uint8)
+    shadow_dark(a, a, np.ones(3, np.float32), True, m, m, m, 0, 0, f32(0.9), np.zeros((2, 2), np.bool_))

@@ -118,6 +118,14 @@ class Carver:
         self._need_views = -1
         self._last_voted = 0
         self._mean_list = sum(len(t.voxels) for t in self.lut.tables) / max(1, self.lut.sentinel)
+        self._nb = None   # carve.kernels: the compiled walk and check (bodypad.pipeline._carve_nb)
+        if LEVELS == (4, 3, 2):   # the levels the compiled walk is written for
+            from bodypad.pipeline.segment_compiled import load_compiled
+
+            self._nb = load_compiled(self.config.kernels, "bodypad.pipeline._carve_nb", "carving loops",
+                                     field="carve.kernels", plain="numpy")
+        self._out_ids = np.empty(1 << 16, np.int64)   # the compiled walk's output (grown when a hull needs it)
+        self._out_votes = np.empty(1 << 16, np.uint8)
         self.stats = CarveStats(lut_build_s=self.lut.build_s, lut_mb=self.lut.mb)
         self.stats.state_mb = (self._count.nbytes + self._thr.nbytes + sum(s.nbytes for s in self._sync)
                                + self._stack.nbytes + self._integ.nbytes) / 1e6
@@ -212,6 +220,9 @@ class Carver:
             if sh.shape != m.shape:  # type: ignore[union-attr]
                 raise BodypadInputError(f"shadow mask of camera {self.cameras[v].name!r} has the wrong size",
                                         field=f"shadows[{v}]", expected=f"shape {m.shape}", got=f"shape {sh.shape}")  # type: ignore[union-attr]
+            if self._nb is not None:
+                near[v] = sh   # the compiled check finds the band's pixels itself
+                continue
             p = _near_mask(m, sh, cfg.cross_view_band_px * lut.tables[v].width / 640.0)  # type: ignore[arg-type]
             if len(p):
                 near[v] = p
@@ -226,6 +237,8 @@ class Carver:
         given = 0
         need_all = self._need_table(min_views)
         high = self._high_table(min_height_m) if min_height_m > self.grid.lo[2] else None
+        if self._nb is not None:
+            return self._rescue_compiled(ms, masks, near, need_all, high, cfg.cross_view_band_px, out)
         for v, p in near.items():
             t = lut.tables[v]
             ids, ends = _expand(t.indptr, t.voxels, p, ends=True)  # ends: the pixel each list entry is of
@@ -246,6 +259,32 @@ class Carver:
             new.reshape(-1)[back] = True
             out[v] = new
             given += len(back)
+        return out, given
+
+    def _rescue_compiled(self, ms: list[np.ndarray | None], masks: list, shadows: dict[int, np.ndarray],
+                         need: np.ndarray, high: np.ndarray | None, band_px: float,
+                         out: list[np.ndarray | None]) -> tuple[list[np.ndarray | None], int]:
+        """:meth:`rescue_shadows`' band and votes compiled (``carve.kernels``), view by view over the box of its
+        shadow pixels: the same pixels given back."""
+        lut, given = self.lut, 0
+        use_high = high is not None
+        hi = high if high is not None else np.zeros(1, np.bool_)
+        for v, sh in shadows.items():
+            x, y, bw, bh = cv2.boundingRect(sh.view(np.uint8))
+            if bw == 0:
+                continue
+            t = lut.tables[v]
+            dy, dx = _disc_offsets(max(1, int(round(band_px * t.width / 640.0))))
+            others = np.array([c for c, mc in enumerate(ms) if mc is not None and c != v], np.int64)
+            buf = np.empty(bw * bh, np.int64)
+            n = self._nb.rescue_view(ms[v], np.ascontiguousarray(sh).view(np.uint8), x, y, x + bw, y + bh, dy, dx,
+                                     t.indptr, t.voxels, lut.pix, self._stack, others, need, hi, use_high, buf)
+            if n == 0:
+                continue
+            new = np.array(masks[v], dtype=bool, copy=True)
+            new.reshape(-1)[buf[:n]] = True
+            out[v] = new
+            given += n
         return out, given
 
     def _need_table(self, min_views: int) -> np.ndarray:
@@ -401,6 +440,8 @@ class Carver:
                              .reshape(t.height + 1, t.width + 1))
         integ = self._integ
         act = [c for c, m in enumerate(ms) if m is not None]
+        if self._nb is not None:
+            return self._full_compiled(act)
         levels = sorted(LEVELS, reverse=True)
         top = levels[0]
         cor_top = lut.corners[top]
@@ -425,6 +466,20 @@ class Carver:
         pos = np.flatnonzero(votes >= thr)
         ids = (cells.take(pos >> (3 * prev)).astype(np.int64) << (3 * prev)) + (pos & (g - 1))
         return ids, votes.reshape(-1)[pos].view(np.uint8), n_voted
+
+    def _full_compiled(self, act: list[int]) -> tuple[np.ndarray, np.ndarray, int]:
+        """:meth:`_full`'s walk compiled (``carve.kernels``), from the images it has just copied: the same ids,
+        votes and count."""
+        lut, thr_min = self.lut, self._thr_min
+        a = np.asarray(act, np.int64)
+        while True:
+            nh, nv = self._nb.full_hull(a, self._integ, lut.corners[4], lut.corners[3], lut.corners[2], thr_min[4],
+                                        thr_min[3], thr_min[2], self._thr, self._stack, lut.pix, self._out_ids,
+                                        self._out_votes)
+            if nh <= len(self._out_ids):
+                return self._out_ids[:nh].copy(), self._out_votes[:nh].copy(), int(nv)
+            self._out_ids = np.empty(2 * nh, np.int64)   # grown, and the walk done again
+            self._out_votes = np.empty(2 * nh, np.uint8)
 
     # ---------------------------------------------------------------- output
     def _hull(self, ids: np.ndarray, views: np.ndarray, n_views: int) -> Hull:
@@ -466,6 +521,14 @@ def _disc(r: int) -> np.ndarray:
     k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
     k.flags.writeable = False
     return k
+
+
+@functools.lru_cache(maxsize=8)
+def _disc_offsets(r: int) -> tuple[np.ndarray, np.ndarray]:
+    """(dy, dx) int64 offsets of :func:`_disc` (r)'s pixels from its centre (the centre included; shared: not to
+    be written, and writeable only because numba compiles read-only arrays as another type)."""
+    ys, xs = np.nonzero(_disc(r))
+    return (ys - r).astype(np.int64), (xs - r).astype(np.int64)
 
 
 def _expand(indptr: np.ndarray, voxels: np.ndarray, p: np.ndarray, *, ends: bool = False):

@@ -668,6 +668,16 @@ class Segmenter:
         # larger reach, so a superset of the check's disc at the image's size; the check applies the exact band).
         r = int(np.ceil(self.config.shadow.cross_view_band_px * v.work[0] / 640.0)) + 2  # type: ignore[index]
         band = cv2.dilate(mask, cv2.getStructuringElement(cv2.MORPH_RECT, (2 * r + 1, 2 * r + 1)))
+        if self._compiled:   # segment.kernels: the same pixels in one pass over the box
+            from bodypad.pipeline._segment_nb import shadow_dark
+
+            w, h = v.work  # type: ignore[misc]
+            full = np.zeros((h, w), bool)
+            n = shadow_dark(np.ascontiguousarray(work), v.background, v.gain.astype(np.float32),
+                            bool(self.config.gain_compensation), np.ascontiguousarray(sh).view(np.uint8), band,
+                            np.ascontiguousarray(mask), x0, y0, np.float32(self.config.shadow.cross_view_max_ratio),
+                            full)
+            return full if n else None
         pts = cv2.findNonZero(cv2.bitwise_and(cv2.bitwise_and(sh.view(np.uint8), band),
                                               cv2.compare(mask, 0, cv2.CMP_EQ)))
         if pts is None:

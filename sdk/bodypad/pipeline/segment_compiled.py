@@ -32,22 +32,24 @@ def compiled_loops(choice: str) -> bool:
     return load_compiled(choice, "bodypad.pipeline._segment_nb", "segmentation loops") is not None
 
 
-def load_compiled(choice: str, module: str, what: str) -> Any:
-    """The compiled kernels' ``module`` (warmed up: compiled, or loaded from numba's cache) when ``segment.kernels``
-    (``choice``) asks for them and numba imports, else None. ``"compiled"`` without numba is a
-    :class:`ConfigError` naming the field; ``"auto"`` then logs a warning naming ``what`` falls back."""
-    if choice == "opencv":
+def load_compiled(choice: str, module: str, what: str, *, field: str = "segment.kernels",
+                  plain: str = "opencv") -> Any:
+    """The compiled kernels' ``module`` (warmed up: compiled, or loaded from numba's cache) when the setting
+    ``field`` (``choice``: ``plain``, ``"compiled"`` or ``"auto"``) asks for them and numba imports, else None.
+    ``"compiled"`` without numba is a :class:`ConfigError` naming the field; ``"auto"`` then logs a warning
+    naming ``what`` falls back."""
+    if choice == plain:
         return None
     try:
         kernels = importlib.import_module(module)   # imports numba
     except ImportError as e:
         if choice == "compiled":
             raise ConfigError(f"the compiled {what} need numba, which cannot be imported ({e}); install it "
-                              "(pip install numba) or set segment.kernels to 'opencv' or 'auto'",
-                              field="segment.kernels", expected="'opencv' or 'auto' without numba",
+                              f"(pip install numba) or set {field} to '{plain}' or 'auto'",
+                              field=field, expected=f"'{plain}' or 'auto' without numba",
                               got="'compiled'") from e
-        log.warning("segment.kernels 'auto': numba cannot be imported (%s); the %s run on OpenCV "
-                    "(the same masks, slower)", e, what)
+        log.warning("%s 'auto': numba cannot be imported (%s); the %s run on %s "
+                    "(the same results, slower)", field, e, what, "OpenCV" if plain == "opencv" else plain)
         return None
     if module not in _WARM:   # once a process: every extractor and segmenter asks (one per camera)
         kernels.warm_up()

@@ -80,6 +80,12 @@ def clean(mask: np.ndarray, config: RegionConfig, scale: float = 1.0) -> np.ndar
 
 def regions(mask: np.ndarray, *, min_area: float = 0.0) -> tuple[np.ndarray, list[Region]]:
     """8-connected regions of a mask: (labels (H, W) int32, regions of at least ``min_area`` px², largest first)."""
+    labels, out, _ = _regions(mask, min_area)
+    return labels, out
+
+
+def _regions(mask: np.ndarray, min_area: float) -> tuple[np.ndarray, list[Region], int]:
+    """:func:`regions` and the largest label (``labels.max()``, without a pass over the labels)."""
     m = mask if mask.dtype == np.uint8 else mask.astype(np.uint8)
     # Grana's block-based algorithm (BBDT): the same labels and stats as OpenCV's default (Spaghetti) for
     # 8-connectivity, and with stats about 2.3x faster on the segmenter's crops (OpenCV 4.14 and 5.1).
@@ -87,7 +93,7 @@ def regions(mask: np.ndarray, *, min_area: float = 0.0) -> tuple[np.ndarray, lis
     out = [Region(i, int(s[0]), int(s[1]), int(s[0] + s[2]), int(s[1] + s[3]), int(s[4]))
            for i, s in enumerate(stats) if i > 0 and s[4] >= min_area]
     out.sort(key=lambda r: -r.area)
-    return labels, out
+    return labels, out, n - 1
 
 
 def _gap(a0: int, a1: int, b0: int, b1: int) -> int:
@@ -149,18 +155,19 @@ def _grow(seed: Region, rest: list[Region], config: RegionConfig, scale: float) 
 
 
 def continuing(labels: np.ndarray, found: list[Region], previous: np.ndarray | None,
-               fraction: float = CONTINUE_FRACTION) -> set[int]:
+               fraction: float = CONTINUE_FRACTION, *, top: int | None = None) -> set[int]:
     """Labels of the regions at least ``fraction`` of whose pixels are set in ``previous``.
 
     :param labels: (H, W) int32 from :func:`regions`.
     :param previous: (H, W) uint8 / bool, the previous frame's player mask over the same pixels, or None.
+    :param top: ``labels.max()`` when the caller knows it.
     """
     if previous is None or len(found) < 2:
         return set()
     on = labels[previous > 0]
     if on.size == 0:
         return set()
-    hits = np.bincount(on.ravel(), minlength=int(labels.max()) + 1)
+    hits = np.bincount(on.ravel(), minlength=(int(labels.max()) if top is None else top) + 1)
     return {r.label for r in found[1:] if hits[r.label] >= fraction * r.area}
 
 
@@ -212,17 +219,17 @@ def player_mask(mask: np.ndarray, config: RegionConfig, scale: float = 1.0, *, c
         continuing it seed too (module doc, continuity).
     """
     m = mask if cleaned else clean(mask, config, scale)
-    labels, found = regions(m, min_area=config.min_area_px2 * scale * scale)
-    kept = merge_regions(found, config, scale, also=continuing(labels, found, previous))
+    labels, found, top = _regions(m, config.min_area_px2 * scale * scale)
+    kept = merge_regions(found, config, scale, also=continuing(labels, found, previous, top=top))
     if not kept:
         return np.zeros_like(m)
-    if len(kept) == len(found) and len(found) == int(labels.max()):
+    if len(kept) == len(found) and len(found) == top:
         out = m
     else:
-        lut = np.zeros(int(labels.max()) + 1, np.uint8)
+        lut = np.zeros(top + 1, np.uint8)
         for r in kept:
             lut[r.label] = 255
-        out = lut[labels]
+        out = lut.take(labels)   # = lut[labels], ~2.4x cheaper
     out = fill_small_holes(out, config.fill_holes_px2 * scale * scale)
     g = int(round(abs(config.grow_px)))  # pixels of this image, unscaled: the rim it fixes is one pixel at any size
     if g >= 1:

@@ -35,6 +35,13 @@ class CarveConfig(StrictModel):
         default="auto",
         description="Per-frame path: 'auto' picks the faster by measured cost; 'incremental' = XOR updates; 'full' = recompute.",
     )
+    kernels: Literal["auto", "numpy", "compiled"] = Field(
+        default="auto",
+        description="How the full path's coarse-to-fine walk and the shadow test's cross-view check run: 'numpy' "
+                    "(the definition), 'compiled' (the same walk as one loop compiled by numba: the same hull, "
+                    "voxel for voxel, and the same pixels given back; an error when numba cannot be imported), or "
+                    "'auto' (compiled when numba imports, numpy otherwise, with a warning).",
+    )
     height_m: float = Field(
         default=2.2, gt=0.5, le=4.0,
         description="Height of the play volume derived from an imported rig (floor z = 0 up to this), metres.",
