@@ -273,15 +273,61 @@ def _plain_gain(img, bg, excl, step):
     return np.median(i[ok].astype(np.float32) / b[ok].astype(np.float32), axis=0)
 
 
-def test_gain_equals_the_plain_formula():
-    """estimate_gain (per-channel planes) gives what the plain (N, 3) formula gives, on strided inputs too."""
+@pytest.mark.parametrize("compiled", [False, True])
+def test_gain_equals_the_plain_formula(compiled):
+    """estimate_gain (per-channel planes, or one compiled pass) gives what the plain (N, 3) formula gives, on
+    strided inputs too, for odd and even sample counts (the even median is the two middle values' mean)."""
+    if compiled:
+        pytest.importorskip("numba", reason="the compiled pass needs numba")
     rng = np.random.default_rng(3)
     bg = rng.integers(0, 256, (120, 160, 3), dtype=np.uint8)
     img = np.clip(bg * np.array([0.8, 0.9, 1.1]) + rng.normal(0, 4, bg.shape), 0, 255).astype(np.uint8)
-    excl = np.zeros(bg.shape[:2], bool)
-    excl[30:90, 50:100] = True
-    for step in (1, 3, 7):
-        assert np.array_equal(estimate_gain(img, bg, excl, step=step), _plain_gain(img, bg, excl, step))
-        view = (img[::2, ::2], bg[::2, ::2], excl[::2, ::2])  # strided views, as the segmenter passes them
-        assert np.array_equal(estimate_gain(*view, step=step), _plain_gain(*view, step))
-    np.testing.assert_allclose(estimate_gain(img, bg, None), [0.8, 0.9, 1.1], atol=0.02)
+    parity = set()
+    for x1 in (100, 101, 117):
+        excl = np.zeros(bg.shape[:2], bool)
+        excl[30:90, 50:x1] = True
+        for step in (1, 3, 7):
+            i, b = img[::step, ::step].reshape(-1, 3), bg[::step, ::step].reshape(-1, 3)
+            parity.add(int(((b.min(axis=1) >= 12) & (i.max(axis=1) < 250) & ~excl[::step, ::step].reshape(-1)).sum()) % 2)
+            assert np.array_equal(estimate_gain(img, bg, excl, step=step, compiled=compiled),
+                                  _plain_gain(img, bg, excl, step))
+            view = (img[::2, ::2], bg[::2, ::2], excl[::2, ::2])  # strided views, as the segmenter passes them
+            assert np.array_equal(estimate_gain(*view, step=step, compiled=compiled), _plain_gain(*view, step))
+    assert parity == {0, 1}
+    np.testing.assert_allclose(estimate_gain(img, bg, None, compiled=compiled), [0.8, 0.9, 1.1], atol=0.02)
+    assert estimate_gain(img[:5, :5], bg[:5, :5], None, compiled=compiled) is None   # fewer than 50 samples
+
+
+def test_the_compiled_rank_selection_is_the_order_statistic():
+    # the compiled gain's medians count ranks in two histograms; the k-th at a bin's very edge included
+    nb = pytest.importorskip("bodypad.pipeline._segment_nb", reason="the compiled loops need numba")
+    rng = np.random.default_rng(1)
+    top = len(nb.RATIO_VALUE)
+    coarse, fine = np.empty((top >> 8) + 1, np.int64), np.empty(256, np.int64)
+    cases = [np.array([0] * 5 + [256] * 6, np.int32), np.array([255] * 4 + [256] * 4, np.int32),
+             np.array([top - 1] * 3, np.int32), np.array([7], np.int32)]
+    cases += [rng.integers(0, top, n).astype(np.int32) for n in (2, 9, 100, 6340)]
+    cases += [rng.choice([511, 512, 513], n).astype(np.int32) for n in (10, 11)]
+    for r in cases:
+        for k in sorted({0, len(r) // 2, len(r) - 1} | {int(i) for i in np.flatnonzero(np.diff(np.sort(r)))}):
+            assert nb._rank_select(r, len(r), k, coarse, fine) == np.partition(r, k)[k], (r, k)
+    # the tables: a ratio's rank orders it among all uint8 ratios (equal floats, equal ranks)
+    i, b = rng.integers(0, 256, 5000), rng.integers(1, 256, 5000)
+    v = i.astype(np.float32) / b.astype(np.float32)
+    rk = nb.RATIO_RANK[i * 256 + b]
+    assert np.array_equal(nb.RATIO_VALUE[rk], v)
+
+
+def test_the_compiled_median_is_numpys():
+    # the selection behind the compiled gain and hidden pixels: ties, sorted and reversed runs, one value
+    nb = pytest.importorskip("bodypad.pipeline._segment_nb", reason="the compiled loops need numba")
+    rng = np.random.default_rng(0)
+    cases = [np.ones(7, np.float32), np.arange(1000, dtype=np.float32), np.arange(1001, dtype=np.float32)[::-1].copy(),
+             np.float32([3.0]), np.float32([2.0, 1.0])]
+    for n in list(range(1, 60)) + [999, 5000, 5001]:
+        cases.append((rng.integers(0, 4, n) / rng.integers(1, 4, n)).astype(np.float32))   # few distinct values
+        cases.append(rng.normal(0, 1, n).astype(np.float32))
+    for x in cases:
+        want = np.float32(np.median(x))
+        got = nb._median_inplace(x.copy())
+        assert got == want and np.float32(got).tobytes() == want.tobytes(), (len(x), got, want)

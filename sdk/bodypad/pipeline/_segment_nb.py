@@ -33,14 +33,143 @@ def shadow_box(image, background, cand, out, lo, hi, min_bb, chroma2):
 
 
 @nb.njit(cache=True, nogil=True)
-def _median(x):
-    """``segment.median_of``: the middle element, or the two middle ones' float32 mean (numpy's ``np.median``)."""
+def _select(a, k):
+    """Reorder ``a`` (1-D, no NaN) in place so that ``a[k]`` is its k-th smallest value, everything before it
+    ``<=`` and everything after it ``>=``; returns ``a[k]``. Hoare's quickselect with a median-of-three pivot
+    (many equal values — ratios of small integers — are split evenly); after 64 rounds, numba's
+    ``np.partition`` of what is left. The value is the order statistic, whatever the algorithm: numpy's."""
+    lo = 0
+    hi = a.shape[0] - 1
+    rounds = 0
+    while hi > lo:
+        rounds += 1
+        if rounds > 64:
+            part = np.partition(a[lo:hi + 1], k - lo)
+            a[lo:hi + 1] = part
+            return a[k]
+        mid = (lo + hi) >> 1
+        if a[mid] < a[lo]:
+            a[mid], a[lo] = a[lo], a[mid]
+        if a[hi] < a[lo]:
+            a[hi], a[lo] = a[lo], a[hi]
+        if a[hi] < a[mid]:
+            a[hi], a[mid] = a[mid], a[hi]
+        pivot = a[mid]
+        i = lo
+        j = hi
+        while i <= j:
+            while a[i] < pivot:
+                i += 1
+            while a[j] > pivot:
+                j -= 1
+            if i <= j:
+                a[i], a[j] = a[j], a[i]
+                i += 1
+                j -= 1
+        if k <= j:
+            hi = j
+        elif k >= i:
+            lo = i
+        else:
+            return a[k]
+    return a[k]
+
+
+@nb.njit(cache=True, nogil=True)
+def _median_inplace(x):
+    """``segment.median_of`` of ``x``, reordering ``x``: the middle element, or the two middle ones' float32
+    mean (numpy's ``np.median``)."""
     n = len(x)
     h = n // 2
-    p = np.partition(x, h)          # numba's np.sort is ~12x slower than its partition on a few thousand
+    m = _select(x, h)
     if n % 2:
-        return p[h]
-    return (p[:h].max() + p[h]) / f32(2.0)   # the (h-1)-th element is the largest of those before the h-th
+        return m
+    return (x[:h].max() + m) / f32(2.0)   # the (h-1)-th element is the largest of those before the h-th
+
+
+def _ratio_tables() -> tuple[np.ndarray, np.ndarray]:
+    """(rank, values): ``values`` the distinct float32 ratios ``f32(i) / f32(b)`` of uint8 ``i`` and ``b >= 1``,
+    ascending; ``rank[i * 256 + b]`` the index of that pair's ratio in them (−1 for ``b = 0``). The order of
+    a channel's ratios is then the order of their ranks, ties included (equal floats, equal ranks)."""
+    i = np.repeat(np.arange(256, dtype=np.float32), 256)
+    b = np.tile(np.arange(256, dtype=np.float32), 256)
+    ok = b >= 1
+    vals = np.zeros(65536, np.float32)
+    vals[ok] = i[ok] / b[ok]
+    values = np.unique(vals[ok])
+    rank = np.full(65536, -1, np.int32)
+    rank[ok] = np.searchsorted(values, vals[ok]).astype(np.int32)
+    return rank, values
+
+
+RATIO_RANK, RATIO_VALUE = _ratio_tables()
+
+
+@nb.njit(cache=True, nogil=True)
+def _rank_select(ranks, n, k, coarse, fine):
+    """The ``k``-th smallest of ``ranks[:n]`` (int32, < 2¹⁶·…) by two histograms (rank >> 8, then the low
+    8 bits within the coarse bin found): no comparison-dependent branches on the data."""
+    coarse[:] = 0
+    for j in range(n):
+        coarse[ranks[j] >> 8] += 1
+    acc = 0
+    c = 0
+    while acc + coarse[c] <= k:
+        acc += coarse[c]
+        c += 1
+    fine[:] = 0
+    for j in range(n):
+        r = ranks[j]
+        fine[r & 255] += (r >> 8) == c
+    f = 0
+    while acc + fine[f] <= k:
+        acc += fine[f]
+        f += 1
+    return (c << 8) | f
+
+
+@nb.njit(cache=True, nogil=True)
+def gain_stats(image, background, exclude, use_ex, step, min_level, rank_tab, values):
+    """``segment.estimate_gain`` in one pass: on every ``step``-th pixel in each direction not excluded (``exclude``
+    is on that sample grid) whose background channels are all ``>= min_level`` (``>= 1``) and image channels all
+    ``< 250``, the per-channel float32 ratio image / background; returns (median ratio per channel, samples
+    used). The ratios are kept as their ranks among all uint8 ratios (:data:`RATIO_RANK`), so the medians are
+    counted, not sorted: the same float32 order statistics as numpy's, and for an even count the two middle
+    values' float32 mean."""
+    h, w = image.shape[0], image.shape[1]
+    gh = (h + step - 1) // step
+    gw = (w + step - 1) // step
+    rk = np.empty((3, gh * gw), np.int32)
+    n = 0
+    for gy in range(gh):
+        y = gy * step
+        for gx in range(gw):
+            if use_ex and exclude[gy, gx]:
+                continue
+            x = gx * step
+            b0 = background[y, x, 0]
+            b1 = background[y, x, 1]
+            b2 = background[y, x, 2]
+            i0 = image[y, x, 0]
+            i1 = image[y, x, 1]
+            i2 = image[y, x, 2]
+            if min(min(b0, b1), b2) >= min_level and max(max(i0, i1), i2) < 250:
+                rk[0, n] = rank_tab[np.int64(i0) * 256 + b0]
+                rk[1, n] = rank_tab[np.int64(i1) * 256 + b1]
+                rk[2, n] = rank_tab[np.int64(i2) * 256 + b2]
+                n += 1
+    out = np.ones(3, np.float32)
+    if n == 0:
+        return out, n
+    coarse = np.empty((values.shape[0] >> 8) + 1, np.int64)
+    fine = np.empty(256, np.int64)
+    h2 = n // 2
+    for k in range(3):
+        m = values[_rank_select(rk[k], n, h2, coarse, fine)]
+        if n % 2 == 0:
+            m = (values[_rank_select(rk[k], n, h2 - 1, coarse, fine)] + m) / f32(2.0)
+        out[k] = m
+    return out, n
 
 
 @nb.njit(cache=True, nogil=True)
@@ -55,13 +184,13 @@ def hide_stats(ip, bgp, seen):
     for k in range(3):
         for j in range(n):
             r[j] = f32(ip[seen[j], k]) / max(f32(bgp[seen[j], k]), f32(1.0))
-        ratio[k] = _median(r)
+        ratio[k] = _median_inplace(r)
         for j in range(n):
             d[j] = f32(ip[seen[j], k]) - f32(bgp[seen[j], k]) * ratio[k]
-        centre = _median(d)
+        centre = _median_inplace(d)   # reorders d: the next pass and median do not depend on its order
         for j in range(n):
             d[j] = abs(d[j] - centre)
-        sd[k] = f32(1.4826) * _median(d)
+        sd[k] = f32(1.4826) * _median_inplace(d)
     return ratio, sd
 
 
@@ -114,5 +243,6 @@ def warm_up() -> None:
     rows = np.zeros((4, 3), np.uint8)
     ratio, sd = hide_stats(rows, rows, np.arange(3, dtype=np.int64))
     hide_put(rows.copy(), rows, np.arange(2, dtype=np.int64), np.zeros((2, 3), np.float32), ratio, sd)
+    gain_stats(a, a, np.zeros((1, 1), np.bool_), True, 7, 12.0, RATIO_RANK, RATIO_VALUE)
     m = np.zeros((2, 2), np.uint8)
     shadow_dark(a, a, np.ones(3, np.float32), True, m, m, m, 0, 0, f32(0.9), np.zeros((2, 2), np.bool_))

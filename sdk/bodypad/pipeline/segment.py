@@ -139,15 +139,24 @@ def work_size(width: int, height: int, config: SegmentConfig) -> tuple[int, int]
 
 
 def estimate_gain(image: np.ndarray, background: np.ndarray, exclude: np.ndarray | None, *,
-                  step: int = 7, min_level: float = 12.0) -> np.ndarray | None:
+                  step: int = 7, min_level: float = 12.0, compiled: bool = False) -> np.ndarray | None:
     """Per-channel brightness gain of ``image`` over ``background``, from pixels away from the player.
 
     :param image: (h, w, 3) uint8.
     :param background: (h, w, 3) uint8, same size.
     :param exclude: (h, w) bool, pixels not to use (the player), or None.
     :param step: sample every ``step``-th pixel in each direction (speed).
+    :param compiled: one compiled pass (``segment.kernels``; the same value).
     :return: (3,) float32 median ratio image / background, or None when too few usable pixels.
     """
+    if compiled and min_level >= 1:   # (the compiled ranks know ratios of backgrounds >= 1 only)
+        from bodypad.pipeline._segment_nb import RATIO_RANK, RATIO_VALUE, gain_stats
+
+        ex = np.zeros((1, 1), np.bool_) if exclude is None else np.ascontiguousarray(exclude[::step, ::step],
+                                                                                   np.bool_)
+        g, n = gain_stats(np.ascontiguousarray(image[::step, ::step]), np.ascontiguousarray(background[::step, ::step]),
+                          ex, exclude is not None, 1, float(min_level), RATIO_RANK, RATIO_VALUE)
+        return g if n >= 50 else None
     # One contiguous plane per channel (numpy copies a strided (h, w, 3) view an element at a time, a plane
     # at once); the per-channel medians are those of the (N, 3) array's columns. 490 -> 120 us a frame.
     i = [image[::step, ::step, c].ravel() for c in range(3)]
@@ -465,7 +474,7 @@ class Segmenter:
             # mask then grew frame by frame (the soak run's collapse after ~9000 frames).
             r = max(1, int(round(self.config.protect_px * scale / s)))
             exclude = cv2.dilate(v.last[::s, ::s], _disc(2 * r + 1)) > 0
-        g = estimate_gain(work[::s, ::s], v.background[::s, ::s], exclude, step=1)
+        g = estimate_gain(work[::s, ::s], v.background[::s, ::s], exclude, step=1, compiled=self._compiled)
         if g is not None:
             v.gain = g
 
