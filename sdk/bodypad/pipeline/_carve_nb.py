@@ -113,6 +113,28 @@ def rescue_view(mask, shadow, x0, y0, x1, y1, dy, dx, indptr, voxels, pix, stack
     return n
 
 
+@nb.njit(**_JIT)
+def ijk_and_centres(ids, org, loc, ax, ay, az):
+    """``CarveLUT.ijk_and_centres``: per id its block's origin (``org`` (3, blocks)) plus its in-block offset
+    (``loc`` (3, 512)), and the centres read from the per-axis tables — integer sums and table reads only."""
+    n = ids.shape[0]
+    ijk = np.empty((n, 3), np.int32)
+    cen = np.empty((n, 3), np.float64)
+    for j in range(n):
+        b = ids[j] >> 9
+        lo = ids[j] & 511
+        i = org[0, b] + loc[0, lo]
+        k = org[1, b] + loc[1, lo]
+        m = org[2, b] + loc[2, lo]
+        ijk[j, 0] = i
+        ijk[j, 1] = k
+        ijk[j, 2] = m
+        cen[j, 0] = ax[i]
+        cen[j, 1] = ay[k]
+        cen[j, 2] = az[m]
+    return ijk, cen
+
+
 def warm_up() -> None:
     """Compile (or load from numba's cache) every kernel for the array types the carver passes."""
     act = np.arange(2, dtype=np.int64)
@@ -125,6 +147,10 @@ def warm_up() -> None:
     pix = np.zeros((2, 4096), np.uint32)
     full_hull(act, integ, cor4, cor3, cor2, thr[:1], thr[:8], thr[:64], thr, stack, pix,
               np.zeros(4, np.int64), np.zeros(4, np.uint8))
+    org = np.zeros((3, 1), np.int32)
+    loc = np.zeros((3, 512), np.int32)
+    axis = np.zeros(1, np.float64)
+    ijk_and_centres(np.zeros(1, np.int64), org, loc, axis, axis, axis)
     m = np.zeros((4, 4), np.uint8)
     d = np.zeros(1, np.int64)
     rescue_view(m, m, 0, 0, 4, 4, d, d, np.zeros(17, np.int32), np.zeros(0, np.uint32), pix, stack, act[:1],

@@ -483,7 +483,7 @@ class Carver:
 
     # ---------------------------------------------------------------- output
     def _hull(self, ids: np.ndarray, views: np.ndarray, n_views: int) -> Hull:
-        ijk, centres = self.lut.ijk_and_centres(ids)
+        ijk, centres = self.lut.ijk_and_centres(ids, self._nb)
         return Hull(indices=ijk, centres=centres, views=views, n_views=n_views, voxel_m=self.grid.voxel_m)
 
     def _record(self, path: str, ms: float, work: int) -> None:

@@ -38,6 +38,7 @@ from __future__ import annotations
 import logging
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -171,11 +172,13 @@ class CarveLUT:
         out[:k.size][ok.reshape(-1)] = zs.take(k[ok]) >= height_m
         return out
 
-    def ijk_and_centres(self, ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def ijk_and_centres(self, ids: np.ndarray, kernels: Any = None) -> tuple[np.ndarray, np.ndarray]:
         """(M,) internal ids → ((M, 3) int32 grid indices, (M, 3) float64 centres, metres, world).
 
         From small tables (block origins, in-block offsets, per-axis centre
-        coordinates) that stay in cache, written column by column.
+        coordinates) that stay in cache, written column by column (or, with ``kernels`` — the carver's
+        compiled module, ``carve.kernels`` —, row by row in one compiled loop: the same integers and the
+        same table values).
         """
         if self._origin is None:
             nb = int(np.prod(self.blocks))
@@ -185,6 +188,8 @@ class CarveLUT:
             self._origin = (np.ascontiguousarray(org), np.ascontiguousarray(_LOCAL.T), axes)
         org, loc, axes = self._origin
         ids = np.asarray(ids)
+        if kernels is not None and BLOCK_BITS == 3:
+            return kernels.ijk_and_centres(np.ascontiguousarray(ids, np.int64), org, loc, *axes)
         b = ids >> (3 * BLOCK_BITS)
         lo = ids & (BLOCK**3 - 1)
         ijk = np.empty((len(ids), 3), np.int32)
