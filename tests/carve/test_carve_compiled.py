@@ -57,7 +57,9 @@ def test_the_compiled_walk_gives_the_numpy_hull(pair, tolerance, min_views):
         assert plain._last_voted == fast._last_voted   # the same cells reached the voxels (the chooser's work)
 
 
-def test_a_hull_larger_than_the_output_buffer_grows_it(pair):
+def test_a_hull_larger_than_the_output_buffer_grows_it(pair, monkeypatch):
+    import bodypad.pipeline.carve as carve_mod
+
     cams, plain, fast = pair
     full = [np.ones((240, 320), bool)] * 4   # every voxel any camera sees
     fast._out_ids, fast._out_votes = np.empty(7, np.int64), np.empty(7, np.uint8)
@@ -65,6 +67,13 @@ def test_a_hull_larger_than_the_output_buffer_grows_it(pair):
     assert len(b) > 10_000 and len(fast._out_ids) >= len(b)
     np.testing.assert_array_equal(a.indices, b.indices)
     np.testing.assert_array_equal(a.views, b.views)
+    # a hull beyond the cap is carved right but not kept as a buffer for the session (the pad's memory)
+    monkeypatch.setattr(carve_mod, "_OUT_CAP", 1000)
+    fast._out_ids, fast._out_votes = np.empty(7, np.int64), np.empty(7, np.uint8)
+    c = fast.carve(full)
+    np.testing.assert_array_equal(a.indices, c.indices)
+    assert len(fast._out_ids) == 7
+    assert len(fast.carve([np.zeros((240, 320), bool)] * 4)) == 0 and len(fast._out_ids) == 7
 
 
 def _ring(mask: np.ndarray, r: int) -> np.ndarray:

@@ -472,14 +472,19 @@ class Carver:
         votes and count."""
         lut, thr_min = self.lut, self._thr_min
         a = np.asarray(act, np.int64)
+        ids, votes = self._out_ids, self._out_votes
         while True:
             nh, nv = self._nb.full_hull(a, self._integ, lut.corners[4], lut.corners[3], lut.corners[2], thr_min[4],
-                                        thr_min[3], thr_min[2], self._thr, self._stack, lut.pix, self._out_ids,
-                                        self._out_votes)
-            if nh <= len(self._out_ids):
-                return self._out_ids[:nh].copy(), self._out_votes[:nh].copy(), int(nv)
-            self._out_ids = np.empty(2 * nh, np.int64)   # grown, and the walk done again
-            self._out_votes = np.empty(2 * nh, np.uint8)
+                                        thr_min[3], thr_min[2], self._thr, self._stack, lut.pix, ids, votes)
+            if nh <= len(ids):
+                return ids[:nh].copy(), votes[:nh].copy(), int(nv)
+            # too small: the walk again with room for this hull. The kept buffers grow to at most _OUT_CAP
+            # entries; a larger hull (a flooded view while the background is learnt: nearly every voxel)
+            # gets buffers of its own, freed with the frame, not kept for the session.
+            size = 2 * nh if 2 * nh <= _OUT_CAP else nh
+            ids, votes = np.empty(size, np.int64), np.empty(size, np.uint8)
+            if size <= _OUT_CAP:
+                self._out_ids, self._out_votes = ids, votes
 
     # ---------------------------------------------------------------- output
     def _hull(self, ids: np.ndarray, views: np.ndarray, n_views: int) -> Hull:
@@ -521,6 +526,10 @@ def _disc(r: int) -> np.ndarray:
     k = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * r + 1, 2 * r + 1))
     k.flags.writeable = False
     return k
+
+
+_OUT_CAP = 1 << 20
+"""Entries (9 bytes each) the compiled walk's kept output buffers may grow to: ~40x the player's hull at 20 mm."""
 
 
 @functools.lru_cache(maxsize=8)
