@@ -60,6 +60,37 @@ def test_worker_processes_give_the_plain_segmenters_masks_bit_for_bit(frames, pr
         assert all(np.array_equal(x, y) for x, y in zip(proc.apply(images), plain.apply(images)))
 
 
+def test_a_paced_source_gets_the_plain_masks_while_the_teaching_is_held_back(frames, proc):
+    # sets 30 ms apart (a 25-33 fps camera): the workers hold their deferred teaching back after each answer
+    # (_TeachingClock) and still teach every camera before its next frame: the plain segmenter's masks
+    import time
+
+    world, sets = frames
+    plain = Segmenter(world.rig, SegmentConfig())
+    for i, images in enumerate(sets[:45]):
+        t0 = time.perf_counter()
+        a, b = proc.apply(images), plain.apply(images)
+        assert all(np.array_equal(x, y) for x, y in zip(a, b)), f"frame {i}"
+        time.sleep(max(0.0, 0.03 - (time.perf_counter() - t0)))
+
+
+def test_the_teaching_is_held_back_only_when_the_next_frame_leaves_room():
+    from bodypad.pipeline.segment_proc import _TeachingClock
+
+    clock = _TeachingClock(hold_s=0.010, margin_s=0.002)
+    assert clock.hold() == 0.0                       # nothing measured yet: teach at once
+    for _ in range(20):
+        clock.taught(0.0016), clock.next_frame(0.031)    # 25 fps: the next frame comes 31 ms after an answer
+    assert clock.hold() == pytest.approx(0.010)
+    for _ in range(40):
+        clock.taught(0.0016), clock.next_frame(0.0017)   # lock-step: the next frame waits while it teaches
+    assert clock.hold() == 0.0
+    for _ in range(60):
+        clock.taught(0.002), clock.next_frame(0.012)     # a gap just above the teaching: hold only what fits
+    assert clock.hold() == pytest.approx(0.012 - 0.002 - 0.002, abs=1e-6)
+    assert _TeachingClock(hold_s=0.0).hold() == 0.0
+
+
 def test_sets_submitted_ahead_come_back_in_order_with_the_plain_segmenters_masks(frames, proc):
     """Two sets in the workers' hands at once (no barrier between the workers): each camera is still
     segmented in frame order by its own worker, so every set's masks and shadows are those of the plain

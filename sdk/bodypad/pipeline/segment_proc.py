@@ -30,10 +30,12 @@ from __future__ import annotations
 
 import os
 import pickle
+import select
 import struct
 import subprocess
 import sys
 import threading
+import time
 import traceback
 from collections import deque
 from multiprocessing import shared_memory
@@ -54,6 +56,44 @@ _HEADER = struct.Struct("<Q")
 #: Frame sets the workers may hold at once (:meth:`ProcessSegmenter.submit`): each camera has this many image
 #: and mask buffers, used in turn.
 SLOTS = 2
+
+
+#: Longest a worker holds its deferred teaching back after an answer (seconds; 0 = never).
+TEACH_HOLD_S = 0.010
+
+
+class _TeachingClock:
+    """When a worker runs its deferred teaching: at once, or held back ``TEACH_HOLD_S`` after its answer.
+
+    Taught at once, the teaching shares the two cores with what the answer sets going in the parent (the
+    reply's pickup, the cross-view check, the carve and the fit: the set's latency). Held back, it would lie
+    on the next frame's path whenever the next frame comes sooner than the hold plus the teaching, since a
+    camera's teaching always runs before its next detection. So it is held back only while the measured gap
+    between an answer and the next frame (exponential averages of both) leaves room for the hold and the
+    teaching; a lock-step source, whose next frame is already waiting, is taught at once as before. Either
+    way each camera is taught before its next frame: the masks do not depend on it (tests/segment/test_segment_proc.py).
+    """
+
+    def __init__(self, hold_s: float = TEACH_HOLD_S, alpha: float = 0.2, margin_s: float = 0.002) -> None:
+        self.hold_s, self.alpha, self.margin_s = hold_s, alpha, margin_s
+        self.gap_s: float | None = None
+        self.teach_s: float | None = None
+
+    def hold(self) -> float:
+        """Seconds to wait for the next message before teaching (0: teach now)."""
+        if self.hold_s <= 0 or self.gap_s is None or self.teach_s is None:
+            return 0.0
+        return max(0.0, min(self.hold_s, self.gap_s - self.teach_s - self.margin_s))
+
+    def _ema(self, old: float | None, x: float) -> float:
+        return x if old is None else old + self.alpha * (x - old)
+
+    def taught(self, seconds: float) -> None:
+        self.teach_s = self._ema(self.teach_s, seconds)
+
+    def next_frame(self, gap_s: float) -> None:
+        """From an answer to the next frame's message being read (at most the teaching when it was waiting)."""
+        self.gap_s = self._ema(self.gap_s, gap_s)
 
 
 class SegmentWorkerError(BodypadError):
@@ -478,11 +518,14 @@ def _serve(r: BinaryIO, w: BinaryIO) -> None:
     _send(w, ("ok", "ready"))
     cache: dict[Any, Any] = {}
     late: BaseException | None = None  # a failure of the teaching after an answer: reported with the next one
+    clock, answered = _TeachingClock(), None
     while True:
         try:
             msg = _recv(r)
         except EOFError:
             return
+        if answered is not None and msg[0] == "apply":
+            clock.next_frame(time.perf_counter() - answered)
         try:
             if late is not None:
                 late, exc = None, late
@@ -517,8 +560,15 @@ def _serve(r: BinaryIO, w: BinaryIO) -> None:
             _send(w, ("err", _error_payload(exc)))
             continue
         _send(w, ("ok", out))
+        answered = time.perf_counter() if op == "apply" else None
+        hold = clock.hold() if answered is not None else 0.0
+        if hold > 0:
+            select.select([r.f], [], [], hold)  # type: ignore[attr-defined]  # the next frame ends the hold
         try:
+            t0 = time.perf_counter()
             seg.finish_teaching()  # while the parent carves and fits (the next frame would run it anyway)
+            if answered is not None:
+                clock.taught(time.perf_counter() - t0)
         except BaseException as exc:  # noqa: BLE001 - one answer per message: this goes with the next
             late = exc
 
