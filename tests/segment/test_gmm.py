@@ -150,7 +150,7 @@ def test_no_frame_pays_for_a_compilation(registry_world):
     from bodypad_mog2 import gmm
 
     kernels = [gmm._learn, gmm._detect, gmm._background, _segment_nb.shadow_box, _segment_nb.hide_stats,
-               _segment_nb.hide_put, _segment_nb.shadow_dark]
+               _segment_nb.hide_put, _segment_nb.shadow_dark, _segment_nb.gain_stats]
     world, frames_, pm = registry_world
     seg = Segmenter(world.rig, SegmentConfig(kernels="compiled"), pm)     # warms both modules up
     before = [list(k.signatures) for k in kernels]

@@ -243,6 +243,9 @@ def warm_up() -> None:
     rows = np.zeros((4, 3), np.uint8)
     ratio, sd = hide_stats(rows, rows, np.arange(3, dtype=np.int64))
     hide_put(rows.copy(), rows, np.arange(2, dtype=np.int64), np.zeros((2, 3), np.float32), ratio, sd)
-    gain_stats(a, a, np.zeros((1, 1), np.bool_), True, 7, 12.0, RATIO_RANK, RATIO_VALUE)
+    none = np.zeros((1, 1), np.bool_)
+    big = np.zeros((4, 4, 3), np.uint8)
+    gain_stats(a, a, none, True, 7, 12.0, RATIO_RANK, RATIO_VALUE)                   # whole images
+    gain_stats(big[::2, ::2], big[::2, ::2], none, True, 1, 12.0, RATIO_RANK, RATIO_VALUE)  # the segmenter's views
     m = np.zeros((2, 2), np.uint8)
     shadow_dark(a, a, np.ones(3, np.float32), True, m, m, m, 0, 0, f32(0.9), np.zeros((2, 2), np.bool_))

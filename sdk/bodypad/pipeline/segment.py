@@ -152,10 +152,12 @@ def estimate_gain(image: np.ndarray, background: np.ndarray, exclude: np.ndarray
     if compiled and min_level >= 1:   # (the compiled ranks know ratios of backgrounds >= 1 only)
         from bodypad.pipeline._segment_nb import RATIO_RANK, RATIO_VALUE, gain_stats
 
+        # the images as they come (the segmenter's are strided views: a contiguous copy of one cost ~45 us,
+        # most of what counting saves), sampled in the loop; the exclusion on the sample grid
         ex = np.zeros((1, 1), np.bool_) if exclude is None else np.ascontiguousarray(exclude[::step, ::step],
                                                                                    np.bool_)
-        g, n = gain_stats(np.ascontiguousarray(image[::step, ::step]), np.ascontiguousarray(background[::step, ::step]),
-                          ex, exclude is not None, 1, float(min_level), RATIO_RANK, RATIO_VALUE)
+        g, n = gain_stats(image, background, ex, exclude is not None, int(step), float(min_level), RATIO_RANK,
+                          RATIO_VALUE)
         return g if n >= 50 else None
     # One contiguous plane per channel (numpy copies a strided (h, w, 3) view an element at a time, a plane
     # at once); the per-channel medians are those of the (N, 3) array's columns. 490 -> 120 us a frame.
