@@ -10,7 +10,7 @@ import numpy as np
 import bodypad
 from bodypad.camera import Camera
 from bodypad.models.config.segment import SegmentConfig
-from bodypad.pipeline.segment_compiled import load_compiled
+from bodypad.pipeline.kernel_choice import load_compiled
 from bodypad_mog2.clip import ClipModeExtractor
 
 __all__ = ["bodypad_register_foreground", "Mog2Extractor", "mog2_compiled"]
@@ -172,7 +172,7 @@ def mog2_compiled(choice: str) -> bool:
     ``"auto"``: compiled when numba imports, OpenCV's otherwise (with a warning); ``"compiled"`` without
     numba is a :class:`bodypad.errors.ConfigError` naming the field.
     """
-    return load_compiled(choice, "bodypad_mog2.gmm", "MOG2 models") is not None
+    return load_compiled(choice, "bodypad_mog2.gmm", "MOG2 models", field="segment.kernels", plain="opencv") is not None
 
 
 @bodypad.hookimpl

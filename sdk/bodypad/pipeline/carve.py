@@ -120,7 +120,7 @@ class Carver:
         self._mean_list = sum(len(t.voxels) for t in self.lut.tables) / max(1, self.lut.sentinel)
         self._nb = None   # carve.kernels: the compiled walk and check (bodypad.pipeline._carve_nb)
         if LEVELS == (4, 3, 2):   # the levels the compiled walk is written for
-            from bodypad.pipeline.segment_compiled import load_compiled
+            from bodypad.pipeline.kernel_choice import load_compiled
 
             self._nb = load_compiled(self.config.kernels, "bodypad.pipeline._carve_nb", "carving loops",
                                      field="carve.kernels", plain="numpy")

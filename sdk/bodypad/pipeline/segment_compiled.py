@@ -14,44 +14,12 @@ against a scalar compares with it cast to float32).
 
 from __future__ import annotations
 
-import importlib
-import logging
-from typing import Any
+from bodypad.pipeline.kernel_choice import load_compiled
 
-from bodypad.errors import ConfigError
-
-__all__ = ["compiled_loops", "load_compiled"]
-
-log = logging.getLogger(__name__)
-
-_WARM: set[str] = set()   # modules whose kernels this process has compiled or loaded already
+__all__ = ["compiled_loops"]
 
 
 def compiled_loops(choice: str) -> bool:
     """Whether ``segment.kernels`` (``choice``) runs the segmenter's compiled loops; compiles (or loads) them if so."""
-    return load_compiled(choice, "bodypad.pipeline._segment_nb", "segmentation loops") is not None
-
-
-def load_compiled(choice: str, module: str, what: str, *, field: str = "segment.kernels",
-                  plain: str = "opencv") -> Any:
-    """The compiled kernels' ``module`` (warmed up: compiled, or loaded from numba's cache) when the setting
-    ``field`` (``choice``: ``plain``, ``"compiled"`` or ``"auto"``) asks for them and numba imports, else None.
-    ``"compiled"`` without numba is a :class:`ConfigError` naming the field; ``"auto"`` then logs a warning
-    naming ``what`` falls back."""
-    if choice == plain:
-        return None
-    try:
-        kernels = importlib.import_module(module)   # imports numba
-    except ImportError as e:
-        if choice == "compiled":
-            raise ConfigError(f"the compiled {what} need numba, which cannot be imported ({e}); install it "
-                              f"(pip install numba) or set {field} to '{plain}' or 'auto'",
-                              field=field, expected=f"'{plain}' or 'auto' without numba",
-                              got="'compiled'") from e
-        log.warning("%s 'auto': numba cannot be imported (%s); the %s run on %s "
-                    "(the same results, slower)", field, e, what, "OpenCV" if plain == "opencv" else plain)
-        return None
-    if module not in _WARM:   # once a process: every extractor and segmenter asks (one per camera)
-        kernels.warm_up()
-        _WARM.add(module)
-    return kernels
+    return load_compiled(choice, "bodypad.pipeline._segment_nb", "segmentation loops", field="segment.kernels",
+                         plain="opencv") is not None
