@@ -294,3 +294,77 @@ def test_a_fast_turn_keeps_the_players_sides(rate_deg_s: float) -> None:
     assert tr._state.yaw_rate == pytest.approx(np.radians(rate_deg_s), rel=0.2)
     tr, _ = _run(still + turn, Tracker(FitConfig(orientation_predict=False), GRID))
     assert tr._state.yaw_rate == 0.0
+
+
+def test_a_track_started_the_wrong_way_round_is_turned_by_the_feet_within_its_first_second(monkeypatch) -> None:
+    # The initialiser reads front from back from one frame's feet; the Pose2Sim demo's first frame (one leg
+    # reaching back) read backwards and the track stayed turned round for 25 frames, until the knees' and the
+    # spine's votes turned it. Over the track's first second the feet vote every upright frame
+    # (fit.facing_feet_s): a track started backwards (the first cue forced wrong here) is turned within it.
+    # A body standing still, arms down, knees straight, casts no other vote: without the feet it stays so.
+    import bodypad.pipeline.fit.tracker as trm
+
+    real = trm.facing_from_feet
+    calls = []
+
+    def wrong_first(*a, **k):
+        calls.append(1)
+        v = real(*a, **k)
+        return -v if len(calls) == 1 else v
+
+    monkeypatch.setattr(trm, "facing_from_feet", wrong_first)
+    j = skeleton(left_arm=((-1, 0, -1), (-1, 0, -1)))  # the left arm a little out: its side is unambiguous
+    for feet_s in (0.0, 1.0):
+        calls.clear()
+        _, res = _run([j] * 40, Tracker(FitConfig(facing_feet_s=feet_s), GRID))
+        hand = _errors(res)[:, J["left_hand"]]
+        assert hand[0] > 0.5  # started the wrong way round: the left hand fitted on the right
+        if feet_s:
+            assert hand[int(feet_s / DT):].max() < 0.05, hand
+        else:
+            assert hand.min() > 0.5, hand
+
+
+def _broad_trunk(j: np.ndarray, extra: float = 0.06) -> Hull:
+    """The capsule body with its trunk 2 × ``extra`` wider (an elliptic section of half axes 0.095 H + extra,
+    0.065 H, pelvis to 0.1 m below the neck): a flank the torso's label (``torso_label_width`` of the measured
+    width, the prior's here) leaves to the arms, as on a broad or leaning trunk."""
+    h = occupancy(j)
+    lo, vm, H = np.asarray(GRID.lo), GRID.voxel_m, 1.75
+    n, pe = j[J["neck"]], j[J["pelvis"]]
+    rng = [np.arange(int((a - l) / vm), int((b - l) / vm)) for a, b, l in
+           ((pe[0] - 0.4, pe[0] + 0.4, lo[0]), (pe[1] - 0.2, pe[1] + 0.2, lo[1]), (pe[2], n[2] - 0.1, lo[2]))]
+    idx = np.stack(np.meshgrid(*rng, indexing="ij"), -1).reshape(-1, 3)
+    p = lo + (idx + 0.5) * vm - pe
+    keep = (p[:, 0] / (0.095 * H + extra)) ** 2 + (p[:, 1] / (0.065 * H)) ** 2 <= 1
+    ijk = np.unique(np.concatenate([h.indices, idx[keep]]), axis=0).astype(np.int32)
+    return Hull(indices=ijk, centres=lo + (ijk + 0.5) * vm, views=np.full(len(ijk), 4, np.uint8), n_views=4,
+                voxel_m=vm)
+
+
+def test_an_arm_held_out_from_a_broad_trunk_is_not_fitted_down_its_flank() -> None:
+    # The Pose2Sim demo's reference hulls: a leaning trunk wider than the torso's label, and the right arm held
+    # out sideways; the tracked spheres, started down the side (the upright initialisation) or once drawn there,
+    # followed the flank's voxels and held the elbow 0.25 m below the arm for 50 frames, its hand still right.
+    # The flank retry (fit.arm_flank_retry) fits such an arm again on the voxels off the body, and the jump hold
+    # does not hold its return back.
+    j = skeleton(left_arm=((-1, 0, 0.3), (-1, 0, 0.3)))  # the left arm out and a little up, the right one down
+    for retry in (0.0, 0.5):
+        tr = Tracker(FitConfig(arm_flank_retry=retry), GRID)
+        res = [tr.update(_broad_trunk(j), i * DT) for i in range(4)]
+        elbow = [float(np.linalg.norm(r.joints[J["left_elbow"]] - j[J["left_elbow"]])) for r in res]
+        st = tr._state  # then the arm put down the flank, as the tracked state
+        sh, el0, ha0 = (st.joints[J[n]] for n in ("left_shoulder", "left_elbow", "left_hand"))
+        L1, L2 = np.linalg.norm(el0 - sh), np.linalg.norm(ha0 - el0)
+        el = sh + np.array([0.0, 0.0, -L1])
+        ha = el + st.lateral * L2
+        st.joints[J["left_elbow"]], st.joints[J["left_hand"]] = el, ha
+        st.dirs["left_arm"] = ((el - sh) / L1, (ha - el) / L2)
+        after = [float(np.linalg.norm(tr.update(_broad_trunk(j), i * DT).joints[J["left_elbow"]] - j[J["left_elbow"]]))
+                 for i in range(4, 10)]
+        right = [float(np.linalg.norm(r.joints[J["right_hand"]] - j[J["right_hand"]])) for r in res]
+        if retry:
+            assert max(elbow[1:]) < 0.05 and max(after) < 0.05, (elbow, after)
+            assert max(right) < 0.08, right  # the hanging arm beside the same flank stays where it is
+        else:
+            assert min(elbow[1:]) > 0.3 and min(after) > 0.3, (elbow, after)  # down the flank, for good

@@ -85,6 +85,7 @@ class _State:
     floor_z: float = -np.inf  # the hull's lowest voxel at initialisation (the floor)
     tangent_bias: float = 0.0  # the line's learnt turn from the tangents, degrees (lateral_tangent_bias_s)
     yaw_rate: float = 0.0  # the lateral's turn about the vertical, rad/s (orientation_predict)
+    t0: float = 0.0  # when the track was (re-)initialised
 
 
 def _spread_labels(sub_labels: np.ndarray, keep: np.ndarray, m: int) -> np.ndarray:
@@ -234,7 +235,8 @@ class Tracker:
             joints[J[mname]] = joints[J[r]] + d * L1
             joints[J[e]] = joints[J[mname]] + d * L2
         st = _State(joints=joints, cs=g.torso_centre, lateral=lat,
-                    head_count=int(in_sphere(pts, g.head, md.head_r).sum()), t=t, fresh=True, floor_z=g.floor_z)
+                    head_count=int(in_sphere(pts, g.head, md.head_r).sum()), t=t, fresh=True, floor_z=g.floor_z,
+                    t0=t)
         log.debug("initialised: stature %.3f m, facing sign %+.0f", g.stature, sign)
         return st
 
@@ -391,11 +393,11 @@ class Tracker:
         conf[[J_["left_hip"], J_["right_hip"]]] = conf[J_["pelvis"]]
 
         # limbs: the free voxels go to the nearest limb of last frame (moved with the torso)
-        self._fit_limbs(pts, free, labels, joints, conf, prev, lat, axis_down, st)
+        retried = self._fit_limbs(pts, free, labels, joints, conf, prev, lat, axis_down, st)
 
         if not st.fresh:
-            self._constrain(joints, conf, prev, cs - prev_cs, t - st.t, pts=pts, held_frames=st.held)
-            if self._facing_vote(joints, lat, st):
+            self._constrain(joints, conf, prev, cs - prev_cs, t - st.t, pts=pts, held_frames=st.held, unheld=retried)
+            if self._facing_vote(joints, lat, st, pts=pts, t=t):
                 lat = -lat
         ok = fill >= cfg.min_torso_fill and nh > 0 and bool(np.all(np.isfinite(joints)))
         # a pelvis below the floor is no body: the track has turned over (the broad man's BVH arms_bend: head on
@@ -411,8 +413,11 @@ class Tracker:
         st.fresh = False
         return joints, conf, labels, bool(ok)
 
-    def _fit_limbs(self, pts, free, labels, joints, conf, prev, lat, axis_down, st) -> None:
+    def _fit_limbs(self, pts, free, labels, joints, conf, prev, lat, axis_down, st) -> set[int]:
+        """The limbs' steps; returns the joints (indices) of the limbs the flank retry moved, which the jump hold
+        leaves alone."""
         cfg, md, kern = self.config, self.model, self._kern
+        retried: set[int] = set()
         shift = joints[J["neck"]] - prev[J["neck"]]
         names = list(LIMBS)
         chains = []
@@ -483,6 +488,11 @@ class Tracker:
                     if lb.takes_retry(support, fit2.support, moved,
                                       margin=cfg.limb_reach_retry_margin):
                         fit = fit2
+            if name.endswith("arm") and prev_dirs is not None and cfg.arm_flank_retry > 0 and len(sel):
+                fit2 = self._flank_retry(fit, limb_pts, root, out_dir, joints[J["neck"]], axis_down, lat, kw)
+                if fit2 is not fit:
+                    fit = fit2
+                    retried.update((J[mname], J[e]))
             mid_j, end_j = fit.mid, fit.end
             if name.split("_")[1] in cfg.end_recentre and len(limb_pts):
                 # beyond the paper: the hand or foot onto the centre of its limb's section just before it (the wrist,
@@ -528,6 +538,56 @@ class Tracker:
             labels[sel[fit.upper_mask]] = up_i
             labels[sel[fit.lower_mask]] = lo_i
             st.dirs[name] = dirs if fit is first else (unit(fit.mid - root), unit(fit.end - fit.mid))
+        return retried
+
+    def _flank_retry(self, fit: lb.LimbFit, pts: np.ndarray, root: np.ndarray, out_dir: np.ndarray,
+                     neck: np.ndarray, axis_down: np.ndarray, lat: np.ndarray, kw: dict) -> lb.LimbFit:
+        """An arm whose elbow lies in the torso's flank, while arm voxels off the body are left unexplained, is
+        searched again on the voxels off the body (beyond the paper).
+
+        The torso's label keeps only ``torso_label_width`` of its measured width, so that arms held against it keep
+        their voxels; the rest of the flank (and all of it on a leaning or broad trunk) goes to the arms, and the
+        tracked spheres, once drawn into it, hold an arm folded down the flank however the arm is held (the
+        Pose2Sim demo: the right elbow 0.25 m below an arm held out sideways for 50 frames, its hand still
+        right). "Off the body" is outside the torso's measured elliptic section grown by the upper arm's
+        radius; a chain is scored by the off-body voxels within its cylinders, and the retry (the limb's
+        "best" hypotheses, :func:`limbs.fit_limb`, on the off-body voxels alone) replaces the fit only when it
+        explains ``arm_flank_retry_margin`` more of them and is not folded past the joint limit. An arm hanging
+        beside the torso leaves no off-body voxels unexplained, a raised arm's elbow is not in the flank:
+        neither is retried. Off by default (``arm_flank_retry`` = 0): docs/fitting.md has the measurements.
+        """
+        cfg, md = self.config, self.model
+        L1, L2, R1, R2 = kw["L1"], kw["L2"], kw["R1"], kw["R2"]
+        fwd = cross3(lat, -axis_down)
+        a, b = md.half_width.value + R1, md.half_depth.value + R1
+
+        def inside(q: np.ndarray) -> np.ndarray:
+            d = q - neck
+            return (d @ lat / a) ** 2 + (d @ fwd / b) ** 2 <= 1.0
+
+        s_mid = float((fit.mid - neck) @ axis_down)
+        if not (0.0 <= s_mid <= md.torso_length.value and bool(inside(fit.mid[None])[0])):
+            return fit
+        off = ~inside(pts)
+        sub = pts[off]
+        r1s, r2s = (1.8 * R1) ** 2, (1.8 * R2) ** 2
+
+        def explained(f_mid: np.ndarray, f_end: np.ndarray) -> np.ndarray:
+            return (lb.segment_dist2(sub, root, f_mid) <= r1s) | (lb.segment_dist2(sub, f_mid, f_end) <= r2s)
+
+        have = explained(fit.mid, fit.end)
+        expected = np.pi * R1 * R1 * L1 / self.grid.voxel_m ** 3 / self._stride
+        if len(sub) - np.count_nonzero(have) < cfg.arm_flank_retry * expected:
+            return fit
+        f2 = lb.fit_limb(sub, root, out_dir, prev_dirs=None, mode="best", **kw)
+        if float(unit(f2.mid - root) @ unit(f2.end - f2.mid)) < np.cos(np.radians(cfg.max_elbow_flexion_deg)):
+            return fit
+        if np.count_nonzero(explained(f2.mid, f2.end)) <= np.count_nonzero(have) * (1.0 + cfg.arm_flank_retry_margin):
+            return fit
+        best, kern = f2, kw["kern"]
+        upper = kern.seg_mask(pts, root, best.mid, 1.8 * R1)
+        lower = kern.seg_mask(pts, best.mid, best.end, 1.8 * R2, ~upper)
+        return lb.LimbFit(best.mid, best.end, best.n_mid, best.n_end, upper, lower)
 
     def _joint_clear(self, joint: np.ndarray, limb: int, chains: list[np.ndarray], joints: np.ndarray,
                      axis_down: np.ndarray, half_width: float, radius: float) -> bool:
@@ -546,7 +606,8 @@ class Tracker:
         return all(min(dist2(joint, c[0], c[1]), dist2(joint, c[1], c[2])) > (4 * radius) ** 2
                    for k, c in enumerate(chains) if k != limb)
 
-    def _facing_vote(self, joints: np.ndarray, lat: np.ndarray, st: _State) -> bool:
+    def _facing_vote(self, joints: np.ndarray, lat: np.ndarray, st: _State, *, pts: np.ndarray | None = None,
+                     t: float | None = None) -> bool:
         """Beyond the paper: tell front from back over time; True when the body was turned round.
 
         The torso's line fit gives the left-right axis but not its sign, and
@@ -554,7 +615,9 @@ class Tracker:
         a fast turn through a round cross-section). Knees bend forward and the
         trunk bends forward: a knee held off its hip–foot line, or a spine
         tilted from the vertical, votes for the side it points to (a head off
-        the spine's line may vote too, ``facing_head_ahead_m``; off by default). When the
+        the spine's line may vote too, ``facing_head_ahead_m``; off by default); over the
+        first ``facing_feet_s`` after (re-)initialisation the feet vote too, on every upright
+        frame (toes ahead of the shins, the initialiser's own cue). When the
         decaying sum of votes says "backwards", every left and right point
         (and its tracked directions) swap sides and the lateral turns round.
         """
@@ -562,7 +625,8 @@ class Tracker:
         fwd = cross3(lat, [0.0, 0.0, 1.0])
         vote = 0.0
         spine = joints[J["neck"]] - joints[J["pelvis"]]
-        if np.hypot(spine[0], spine[1]) > np.sin(np.radians(cfg.facing_tilt_deg)) * np.linalg.norm(spine):
+        tilted = np.hypot(spine[0], spine[1]) > np.sin(np.radians(cfg.facing_tilt_deg)) * np.linalg.norm(spine)
+        if tilted:
             vote += float(np.sign(spine @ fwd))
         if cfg.facing_head_ahead_m > 0:  # off by default: computed only when it can vote
             ahead = joints[J["head"]] - joints[J["neck"]]
@@ -570,6 +634,10 @@ class Tracker:
             ahead = float((ahead - (ahead @ sp) * sp) @ fwd)
             if abs(ahead) > cfg.facing_head_ahead_m:
                 vote += float(np.sign(ahead))
+        if (cfg.facing_feet_s > 0 and not tilted and pts is not None and t is not None
+                and t - st.t0 <= cfg.facing_feet_s):
+            # the initialiser's feet cue is one frame's: over the track's first moments it votes every frame
+            vote += cfg.facing_feet_vote * facing_from_feet(pts, st.floor_z, lat, joints[J["pelvis"]])
         if cfg.facing_knee_m > 0:
             for side in ("left", "right"):
                 hip, knee, foot = joints[J[side + "_hip"]], joints[J[side + "_knee"]], joints[J[side + "_foot"]]
@@ -590,7 +658,8 @@ class Tracker:
         return True
 
     def _constrain(self, joints: np.ndarray, conf: np.ndarray, prev: np.ndarray, body_disp: np.ndarray,
-                   dt: float, pts: np.ndarray | None = None, held_frames: np.ndarray | None = None) -> None:
+                   dt: float, pts: np.ndarray | None = None, held_frames: np.ndarray | None = None,
+                   unheld: set[int] | frozenset[int] = frozenset()) -> None:
         """No impossible jumps (beyond the paper's validation).
 
         A torso point moving faster than ``max_joint_speed_m_s`` takes its
@@ -608,7 +677,9 @@ class Tracker:
         the denser hair and shoulders. A jump is held back for at most
         ``jump_hold_s`` in a row (``held_frames`` counts, per joint): a segment
         held folded onto its neighbour lies along voxels and was never released
-        (BVH arms_bend: a foot folded up at the hip for 7 s).
+        (BVH arms_bend: a foot folded up at the hip for 7 s). ``unheld``: joints that
+        are never held back (those the flank retry moved: it had the voxels off the
+        body as its evidence, and the flank it left is always full of voxels).
         """
         if dt <= 0:
             return
@@ -633,6 +704,8 @@ class Tracker:
             L1, L2, R1, R2 = self.model.limb(name)
             for (parent, child), radius, length in (((J[r], J[mname]), R1, L1), ((J[mname], J[e]), R2, L2)):
                 was, count[child] = count[child], 0  # back to 0 unless held again below
+                if child in unheld:
+                    continue
                 rel, prel = joints[child] - joints[parent], prev[child] - prev[parent]
                 if np.linalg.norm(rel - prel) <= lim:
                     continue
