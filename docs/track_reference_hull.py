@@ -6,7 +6,8 @@ the hull of that frame: no ghost, no visual-hull phantoms, every view
 agreeing. ``bodypad track``'s tracker (default config) fits the 100 frames
 in order; the result is compared with the reference as issue 7 measures it
 (``compare_to_trc``). Run from the repository root:
-``python docs/track_reference_hull.py [--grow 0.04]`` (needs ../shared/data
+``python docs/track_reference_hull.py [--grow 0.04] [--set KEY=VALUE] [--picture OUT.png --frames 35,50,72]``
+(needs ../shared/data
 or $BODYPAD_DATA). See docs/tracking-recordings.md.
 """
 
@@ -40,6 +41,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--grow", type=float, default=0.0, help="grow the reference body by this, metres")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="fit config override (JSON value)")
+    ap.add_argument("--picture", metavar="PNG", help="draw the fit on the hull, in the body's frame, at --frames")
+    ap.add_argument("--frames", default="35,50,72", help="frames of the picture (comma-separated)")
     args = ap.parse_args()
     import json
 
@@ -70,7 +73,8 @@ def main() -> None:
     config = load_config(None)
     config = config.model_validate({**config.model_dump(), "fit": {**config.fit.model_dump(), **over}})
     pipe = Pipeline(rig, config, make_plugin_manager())
-    records, sizes = [], []
+    records, sizes, rows = [], [], []
+    frames_pic = {int(f) for f in args.frames.split(",")} if args.picture else set()
     for i in range(len(ref)):
         box = np.all((centres >= np.nanmin(ref[i], 0) - 0.3) & (centres <= np.nanmax(ref[i], 0) + 0.3), axis=1)
         keep = np.flatnonzero(box)[outside_body(centres[box], ref[i]) <= args.grow]
@@ -78,12 +82,64 @@ def main() -> None:
                     views=np.full(len(keep), 4, np.uint8), n_views=4, voxel_m=grid.voxel_m)
         sizes.append(len(hull))
         t = i / 60.0
-        records.append(frame_record(i, t, pipe.tracker.update(hull, t), None, []))
+        res = pipe.tracker.update(hull, t)
+        records.append(frame_record(i, t, res, None, []))
+        if i in frames_pic:
+            rows.append(body_view(i, hull.centres, np.asarray(res.labels), np.asarray(res.joints), ref[i], pipe.tracker))
     frames, markers = read_trc(next((demo / "reference").glob("*.trc")))
     m = compare_to_trc(records, frames, markers)
     print(f"reference hulls grown {args.grow} m: median {int(np.median(sizes))} voxels; "
           f"tracked {m['tracked_fraction']:.2f}, mean of per-point medians {1000 * m['mean_of_medians_m']:.0f} mm")
     print({k: round(1000 * v) for k, v in m["per_point_median_m"].items()})
+    if rows:
+        import cv2
+
+        cv2.imwrite(args.picture, np.vstack(rows), [cv2.IMWRITE_PNG_COMPRESSION, 9])
+        print("wrote", args.picture)
+
+
+def body_view(frame: int, pts: np.ndarray, labels: np.ndarray, fitted: np.ndarray, ref: np.ndarray, tracker,
+              scale: int = 330) -> np.ndarray:
+    """Front and side views in the fitted body's frame (lateral / forward against down the spine): voxels by
+    part label (grey unlabelled), reference joints green, fitted red, right elbow and hand with big circles."""
+    import cv2
+    import realclip as rc
+
+    from bodypad.harness.track_metrics import TRC_NAMES
+    from bodypad.models.skeleton import JOINT_INDEX as J
+    from bodypad.view.skeleton import EDGES, PALETTE
+
+    true = np.full((15, 3), np.nan)
+    for n, m in TRC_NAMES.items():
+        true[J[n]] = ref[rc.TRC_NAMES.index(m)]
+    neck = fitted[J["neck"]]
+    down = fitted[J["pelvis"]] - neck
+    down /= np.linalg.norm(down)
+    lat = tracker._state.lateral - down * float(tracker._state.lateral @ down)
+    lat /= np.linalg.norm(lat)
+    fwd = np.cross(lat, -down)
+    panels = []
+    for ax, depth, name in ((lat, fwd, "front (the player's left to the right)"), (fwd, -lat, "side (forward to the right)")):
+        img = np.full((int(1.3 * scale), int(1.4 * scale), 3), 255, np.uint8)
+
+        def px(p):
+            d = p - neck
+            return int((d @ ax + 0.7) * scale), int((d @ down + 0.35) * scale)
+
+        order = np.argsort((pts - neck) @ depth)
+        for q, lab in zip(pts[order], labels[order]):
+            col = (170, 170, 170) if lab < 0 else tuple(int(x) for x in PALETTE[lab % len(PALETTE)])
+            cv2.circle(img, px(q), 2, col, -1)
+        for jj, col in ((true, (0, 160, 0)), (fitted, (0, 0, 255))):
+            for a, b in EDGES:
+                if np.all(np.isfinite(jj[[a, b]])):
+                    cv2.line(img, px(jj[a]), px(jj[b]), col, 2)
+            for h in ("right_elbow", "right_hand", "left_elbow", "left_hand"):
+                if np.all(np.isfinite(jj[J[h]])):
+                    cv2.circle(img, px(jj[J[h]]), 8 if h.startswith("right") else 4, col, 2)
+        cv2.putText(img, f"frame {frame}, {name}", (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1)
+        panels.append(img)
+    return np.hstack(panels)
 
 
 if __name__ == "__main__":
