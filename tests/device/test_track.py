@@ -34,7 +34,8 @@ def test_a_video_count_that_does_not_match_the_calibration_is_bad_input(pose2sim
 @pytest.mark.xfail(strict=True, reason="known defect (issue 7 open): 99-100 of 100 frames are tracked, but the skeleton is "
                                        "0.36-0.61 m off the reference (target 0.08 m; clip_mode: 0.61 at 607de29, 0.54 after the 18 Dec fitter changes, 0.53-0.58 after the night's, 0.50 on 22 Dec) with either extractor "
                                        "(--segmenter auto: personseg where MediaPipe is installed, else clip_mode); "
-                                       "the fitter itself is 0.11-0.13 m off on hulls made from the reference body "
+                                       "the fitter itself is 0.11 m off on hulls made from the reference body (0.06 with "
+                                       "fit.arm_flank_retry, 0.07 grown by 4 cm): the 4-view hull's phantoms are what is left "
                                        "(docs/tracking-recordings.md)")
 def test_pose2sim_demo_is_tracked_close_to_its_reference(pose2sim_demo, tmp_path):
     out = tmp_path / "track.jsonl"
