@@ -177,8 +177,9 @@ def _run(subject: str, kernels: str, **fit):
 
 
 @pytest.mark.parametrize("fit", [{}, {"limb_mode": "paper", "end_from_extremity": True, "torso_axis": "pivot"},
-                                 {"limb_mode": "best", "lateral_from": "line", "max_points": 800}],
-                         ids=["defaults", "paper-limbs-extremity", "best-limbs-subsampled"])
+                                 {"limb_mode": "best", "lateral_from": "line", "max_points": 800},
+                                 {"arm_flank_retry": 0.5, "stature_to_the_voxel": True, "orientation_predict": True}],
+                         ids=["defaults", "paper-limbs-extremity", "best-limbs-subsampled", "options-on"])
 def test_the_tracker_is_the_same_to_the_bit_with_compiled_kernels(fit: dict) -> None:
     a, b = _run("man", "numpy", **fit), _run("man", "compiled", **fit)
     assert len(a) == len(b) > 40

@@ -557,7 +557,7 @@ class Tracker:
         neither is retried. Off by default (``arm_flank_retry`` = 0): docs/fitting.md has the measurements.
         """
         cfg, md = self.config, self.model
-        L1, L2, R1, R2 = kw["L1"], kw["L2"], kw["R1"], kw["R2"]
+        L1, R1, R2 = kw["L1"], kw["R1"], kw["R2"]
         fwd = cross3(lat, -axis_down)
         a, b = md.half_width.value + R1, md.half_depth.value + R1
 
@@ -584,10 +584,10 @@ class Tracker:
             return fit
         if np.count_nonzero(explained(f2.mid, f2.end)) <= np.count_nonzero(have) * (1.0 + cfg.arm_flank_retry_margin):
             return fit
-        best, kern = f2, kw["kern"]
-        upper = kern.seg_mask(pts, root, best.mid, 1.8 * R1)
-        lower = kern.seg_mask(pts, best.mid, best.end, 1.8 * R2, ~upper)
-        return lb.LimbFit(best.mid, best.end, best.n_mid, best.n_end, upper, lower)
+        # the masks (for the labels) over all the limb's voxels, as the other chains' are
+        upper = kw["kern"].seg_mask(pts, root, f2.mid, 1.8 * R1)
+        lower = kw["kern"].seg_mask(pts, f2.mid, f2.end, 1.8 * R2, ~upper)
+        return lb.LimbFit(f2.mid, f2.end, f2.n_mid, f2.n_end, upper, lower)
 
     def _joint_clear(self, joint: np.ndarray, limb: int, chains: list[np.ndarray], joints: np.ndarray,
                      axis_down: np.ndarray, half_width: float, radius: float) -> bool:
