@@ -556,20 +556,13 @@ class Tracker:
         beside the torso leaves no off-body voxels unexplained, a raised arm's elbow is not in the flank:
         neither is retried. Off by default (``arm_flank_retry`` = 0): docs/fitting.md has the measurements.
         """
-        cfg, md = self.config, self.model
+        cfg, md, kern = self.config, self.model, kw["kern"]
         L1, R1, R2 = kw["L1"], kw["R1"], kw["R2"]
-        fwd = cross3(lat, -axis_down)
-        a, b = md.half_width.value + R1, md.half_depth.value + R1
-
-        def inside(q: np.ndarray) -> np.ndarray:
-            d = q - neck
-            return (d @ lat / a) ** 2 + (d @ fwd / b) ** 2 <= 1.0
-
-        s_mid = float((fit.mid - neck) @ axis_down)
-        if not (0.0 <= s_mid <= md.torso_length.value and bool(inside(fit.mid[None])[0])):
+        a, b = md.half_width.value + R1, md.half_depth.value + R1   # the torso's section, grown
+        if not ts.torso_mask(fit.mid[None], neck, axis_down, md.torso_length.value, lat, a, b, kern=kern)[0]:
             return fit
-        off = ~inside(pts)
-        sub = pts[off]
+        # off the body: outside that section at any height along the spine
+        sub = pts[~ts.torso_mask(pts, neck, axis_down, np.inf, lat, a, b, top_margin=np.inf, kern=kern)]
         r1s, r2s = (1.8 * R1) ** 2, (1.8 * R2) ** 2
 
         def explained(f_mid: np.ndarray, f_end: np.ndarray) -> np.ndarray:
@@ -585,8 +578,8 @@ class Tracker:
         if np.count_nonzero(explained(f2.mid, f2.end)) <= np.count_nonzero(have) * (1.0 + cfg.arm_flank_retry_margin):
             return fit
         # the masks (for the labels) over all the limb's voxels, as the other chains' are
-        upper = kw["kern"].seg_mask(pts, root, f2.mid, 1.8 * R1)
-        lower = kw["kern"].seg_mask(pts, f2.mid, f2.end, 1.8 * R2, ~upper)
+        upper = kern.seg_mask(pts, root, f2.mid, 1.8 * R1)
+        lower = kern.seg_mask(pts, f2.mid, f2.end, 1.8 * R2, ~upper)
         return lb.LimbFit(f2.mid, f2.end, f2.n_mid, f2.n_end, upper, lower)
 
     def _joint_clear(self, joint: np.ndarray, limb: int, chains: list[np.ndarray], joints: np.ndarray,
