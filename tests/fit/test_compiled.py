@@ -172,14 +172,20 @@ def test_the_torso_steps_are_the_same_with_either_kernels() -> None:
 
 def _run(subject: str, kernels: str, **fit):
     grid, frames, cams = _hulls(subject)
+    if fit.get("phantom_cover"):  # the cover projects the voxels: the cameras themselves, not their centres
+        from bodypad.synthetic import World
+
+        cams = World(subject=subject, motion="session", size=(320, 240), seconds=0.1).cameras
+        assert np.allclose([c.centre for c in cams], _hulls(subject)[2])
     tracker = Tracker(PadConfig.model_validate({"fit": {"kernels": kernels, **fit}}).fit, grid, cameras=cams)
     return [tracker.update(h, t) for t, h, _ in frames]
 
 
 @pytest.mark.parametrize("fit", [{}, {"limb_mode": "paper", "end_from_extremity": True, "torso_axis": "pivot"},
                                  {"limb_mode": "best", "lateral_from": "line", "max_points": 800},
-                                 {"arm_flank_retry": 0.5, "stature_to_the_voxel": True, "orientation_predict": True}],
-                         ids=["defaults", "paper-limbs-extremity", "best-limbs-subsampled", "options-on"])
+                                 {"arm_flank_retry": 0.5, "stature_to_the_voxel": True, "orientation_predict": True},
+                                 {"phantom_cover": True, "phantom_cover_near_m": 0.0, "arm_flank_retry": 0.5}],
+                         ids=["defaults", "paper-limbs-extremity", "best-limbs-subsampled", "options-on", "cover-on"])
 def test_the_tracker_is_the_same_to_the_bit_with_compiled_kernels(fit: dict) -> None:
     a, b = _run("man", "numpy", **fit), _run("man", "compiled", **fit)
     assert len(a) == len(b) > 40
@@ -188,6 +194,9 @@ def test_the_tracker_is_the_same_to_the_bit_with_compiled_kernels(fit: dict) -> 
         assert ra.state == rb.state
         assert np.array_equal(ra.joints, rb.joints, equal_nan=True)
         assert np.array_equal(ra.confidence, rb.confidence) and np.array_equal(ra.labels, rb.labels)
+    if fit.get("phantom_cover"):  # and the cover did work here: without it the fit differs
+        c = _run("man", "compiled", **{k: v for k, v in fit.items() if not k.startswith("phantom_cover")})
+        assert any(not np.array_equal(ra.labels, rc.labels) for ra, rc in zip(a, c))
 
 
 def test_kernels_choice() -> None:

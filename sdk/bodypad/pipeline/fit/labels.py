@@ -12,10 +12,10 @@ from bodypad.models.skeleton import BONES, JOINT_INDEX
 from bodypad.pipeline.fit.limbs import segment_dist2
 from bodypad.pipeline.fit.model import BodyModel
 
-__all__ = ["label_voxels"]
+__all__ = ["label_voxels", "part_radii"]
 
 
-def _part_radii(model: BodyModel | None) -> np.ndarray:
+def part_radii(model: BodyModel | None) -> np.ndarray:
     """(10,) radius of each part of PART_NAMES (BONES order), metres."""
     if model is None:
         return np.full(len(BONES), 0.08)
@@ -45,7 +45,7 @@ def label_voxels(pts: np.ndarray, joints: np.ndarray, model: BodyModel | None, *
     m = len(pts)
     if m == 0 or not np.all(np.isfinite(joints)):
         return np.full(m, -1, np.int8)
-    rad = _part_radii(model)
+    rad = part_radii(model)
     best = np.full(m, np.inf)
     lab = np.full(m, -1, np.int8)
     for k, (a, b) in enumerate(BONES.values()):

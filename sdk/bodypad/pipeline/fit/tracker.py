@@ -127,12 +127,18 @@ class Tracker:
         self.grid = grid
         cams = None if cameras is None else np.asarray([getattr(c, "centre", c) for c in cameras], np.float64)
         self._cams = cams.reshape(-1, 3) if cams is not None and cams.size else None  # (K, 3) centres
+        objs = list(cameras) if cameras is not None and not isinstance(cameras, np.ndarray) else []
+        self._cameras = objs if objs and all(hasattr(c, "project") for c in objs) else None  # for the cover
         self.model: BodyModel | None = None
         self._state: _State | None = None
         self._bad = 0
         self._frame = 0
         self._stride = 1.0
         self._kern = kernels_for(config.kernels)
+        if config.phantom_cover and self._kern is not lb.NUMPY:  # compile the cover's loops now, not in a frame
+            from bodypad.pipeline.fit._cover_nb import warm_up
+
+            warm_up()
 
     def reset(self) -> None:
         """Forget the player: the next hull initialises a new body model."""
@@ -171,11 +177,17 @@ class Tracker:
                 if st is not None:
                     self._state = st
         self._frame += 1
-        keep = self._subset(m)
-        self._stride = m / len(keep) if keep is not None else 1.0
-        sub = pts[keep] if keep is not None else pts
+        cover = self._phantom_cover(hull, pts)  # None, or the voxels to fit (phantom volume out)
+        n = m if cover is None else len(cover)
+        keep = self._subset(n)
+        self._stride = n / len(keep) if keep is not None else 1.0
+        sub = pts if cover is None else pts[cover]
+        sub = sub[keep] if keep is not None else sub
         joints, conf, sub_labels, ok = self._fit(sub, t)
-        labels = sub_labels if keep is None else _spread_labels(sub_labels, keep, m)
+        labels = sub_labels if keep is None else _spread_labels(sub_labels, keep, n)
+        if cover is not None:
+            labels, fitted = np.full(m, -1, np.int8), labels
+            labels[cover] = fitted
         if not ok:
             self._bad += 1
             if self._bad >= self.config.lost_after_frames:
@@ -184,6 +196,28 @@ class Tracker:
             return FitResult(False, nan, conf, labels, "lost")
         self._bad = 0
         return FitResult(True, joints, conf, labels, "tracked")
+
+    def _phantom_cover(self, hull: Hull, pts: np.ndarray) -> np.ndarray | None:
+        """Sorted indices of the voxels the silhouettes need near the last frame's skeleton (``fit.phantom_cover``,
+        :mod:`bodypad.pipeline.fit.cover`), or None (all of them: the option off, no cameras, no tracked frame)."""
+        st = self._state
+        if not self.config.phantom_cover or self._cameras is None or st is None or not np.isfinite(st.joints).all():
+            return None
+        if self.config.phantom_cover_max_tilt_deg < 180:
+            spine = st.joints[J["neck"]] - st.joints[J["pelvis"]]
+            up = float(spine[2]) / max(float(np.linalg.norm(spine)), 1e-9)
+            if up < np.cos(np.radians(self.config.phantom_cover_max_tilt_deg)):
+                return None
+        from bodypad.pipeline.fit.cover import phantom_free
+        from bodypad.pipeline.fit.labels import part_radii
+
+        near = self.config.phantom_cover_near_m
+        keep = phantom_free(self._cameras, pts, hull.indices, float(hull.voxel_m), st.joints,
+                            radii=part_radii(self.model), cell=self.config.phantom_cover_cell,
+                            grow=self.config.phantom_cover_grow, near_m=near if near > -1 else -np.inf,
+                            compiled=self._kern is not lb.NUMPY)
+        idx = np.flatnonzero(keep)
+        return idx if len(idx) >= self.config.min_voxels else None
 
     def _subset(self, m: int) -> np.ndarray | None:
         """Sorted indices of an even random subset of at most ``max_points`` of ``m`` voxels, or None (all);
