@@ -31,12 +31,11 @@ def test_a_video_count_that_does_not_match_the_calibration_is_bad_input(pose2sim
 
 @pytest.mark.slow
 @pytest.mark.realdata
-@pytest.mark.xfail(strict=True, reason="known defect (issue 7 open): 99-100 of 100 frames are tracked, but the skeleton is "
-                                       "0.36-0.61 m off the reference (target 0.08 m; clip_mode: 0.61 at 607de29, 0.54 after the 18 Dec fitter changes, 0.53-0.58 after the night's, 0.50 on 22 Dec) with either extractor "
-                                       "(--segmenter auto: personseg where MediaPipe is installed, else clip_mode); "
-                                       "the fitter itself is 0.11 m off on hulls made from the reference body (0.06 with "
-                                       "fit.arm_flank_retry, 0.07 grown by 4 cm): the 4-view hull's phantoms are what is left "
-                                       "(docs/tracking-recordings.md)")
+@pytest.mark.xfail(strict=True, reason="known defect (issue 7 open): all 100 frames are tracked, but with the recording "
+                                       "fit (the phantom cover and the flank retry, 24 Dec) the skeleton is 0.100 m off the "
+                                       "reference with personseg (MediaPipe) masks and 0.43 m with clip_mode (its ghost is in "
+                                       "every view); target 0.08 m. --segmenter auto: personseg where MediaPipe is installed, "
+                                       "else clip_mode (docs/tracking-recordings.md)")
 def test_pose2sim_demo_is_tracked_close_to_its_reference(pose2sim_demo, tmp_path):
     out = tmp_path / "track.jsonl"
     videos = sorted((pose2sim_demo / "videos").glob("cam0*.mp4"))
@@ -79,3 +78,20 @@ def test_a_config_file_changes_only_what_it_names_of_the_recordings_segmentation
     assert (cfg.segment.blur_px, cfg.segment.regions.close_px) == (5, 9)
     cfg, named = recording_config({"segment": {"method": "mog2", "regions": {"grow_px": 1.0}}})
     assert named == "mog2" and cfg.segment.regions.grow_px == 1.0 and cfg.segment.regions.close_px == rec.regions.close_px
+
+
+def test_a_recording_is_fitted_with_the_phantom_cover_unless_its_config_says_otherwise(tmp_path):
+    # bodypad track's fit is FitConfig.for_recording() (the phantom cover, keeping the previous body's volume,
+    # and the flank retry); the live pad's default is the paper's path. A config file's own fit fields win.
+    from bodypad.cli.track import recording_config
+    from bodypad.models.config import PadConfig
+    from bodypad.models.config.fit import FitConfig
+
+    live = PadConfig().fit
+    assert not live.phantom_cover and live.arm_flank_retry == 0
+    cfg, _ = recording_config(None)
+    assert cfg.fit == FitConfig.for_recording() and cfg.fit.phantom_cover and cfg.fit.arm_flank_retry > 0
+    off = tmp_path / "off.toml"
+    off.write_text("[fit]\nphantom_cover = false\nstature_to_the_voxel = true\n")
+    cfg, _ = recording_config(off)
+    assert not cfg.fit.phantom_cover and cfg.fit.stature_to_the_voxel and cfg.fit.arm_flank_retry == 0.5

@@ -90,15 +90,18 @@ def recording_config(config: Any = None) -> tuple[Any, str | None]:
     """The pad config ``bodypad track`` runs with, and the extractor the config names itself (or None).
 
     No clean plate: the recording's segmentation settings (background from the clip, no rim erosion:
-    ``SegmentConfig.for_recording()``) under whatever ``config`` (a file, a dict, a PadConfig or None) sets
+    ``SegmentConfig.for_recording()``) and fit (the phantom cover and the flank retry:
+    ``FitConfig.for_recording()``) under whatever ``config`` (a file, a dict, a PadConfig or None) sets
     itself; a config that only changes a fit option keeps them (before 23 Dec it brought the live camera's
     segmentation back: 13 of 100 Pose2Sim frames tracked instead of 99-100).
     """
     from bodypad.models.config import load_config
+    from bodypad.models.config.fit import FitConfig
     from bodypad.models.config.segment import SegmentConfig
 
     user = load_config(config)
-    cfg = user.model_copy(update={"segment": overlay_set(SegmentConfig.for_recording(), user.segment)})
+    cfg = user.model_copy(update={"segment": overlay_set(SegmentConfig.for_recording(), user.segment),
+                                  "fit": overlay_set(FitConfig.for_recording(), user.fit)})
     named = "segment" in user.model_fields_set and "method" in user.segment.model_fields_set
     return cfg, (user.segment.method if named else None)
 

@@ -119,3 +119,14 @@ class FitConfig(StrictModel):
     recheck_distance_m: float = Field(default=0.12, gt=0, description="… and when its head is further than this from the tracked head, the track is re-initialised, metres.")
     lost_after_frames: int = Field(default=3, ge=1, description="Frames of failed validation before the track is declared lost and re-initialised.")
     min_torso_fill: float = Field(default=0.35, gt=0, le=1, description="Torso cylinder must be at least this full of voxels to count as tracked.")
+
+    @classmethod
+    def for_recording(cls) -> "FitConfig":
+        """The fit ``bodypad track`` starts from: the phantom cover (keeping the previous body's volume) and the
+        flank retry on. A recording's rig may see the player from fewer real directions than a ring of cameras
+        (the Pose2Sim demo's four face each other in pairs: a third of its hull is phantom); on that demo the
+        pair measures 0.361 → 0.100 m (MediaPipe masks), 0.498 → 0.433 m (clip_mode) and 387 → 67 mm on its
+        perfect silhouettes
+        (docs/fitting.md, *2026-12-24*). The live pad keeps them off: on the synthetic ring's BVH motions the
+        cover turns some tracks round (docs/fitting.md)."""
+        return cls(phantom_cover=True, phantom_cover_near_m=0.0, arm_flank_retry=0.5)
