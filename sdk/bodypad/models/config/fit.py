@@ -92,7 +92,6 @@ class FitConfig(StrictModel):
     phantom_cover: bool = Field(default=False, description="Beyond the paper: before each tracked frame's fit, drop the hull's phantom volume — the voxels its silhouettes do not need, given the previous frame's skeleton (bodypad.pipeline.fit.cover; needs the cameras). docs/fitting.md, 2026-12-24.")
     phantom_cover_cell: float = Field(default=0.5, gt=0, le=4, description="The phantom cover's image cells, as a fraction of a voxel's median projected side.")
     phantom_cover_grow: int = Field(default=1, ge=0, le=4, description="The phantom cover keeps every hull voxel within this many voxels of the needed core.")
-    phantom_cover_max_tilt_deg: float = Field(default=180.0, ge=0, le=180, description="The phantom cover runs only while the previous frame's spine is within this angle of upright (180 = always).")
     phantom_cover_near_m: float = Field(default=-1.0, ge=-1, le=1, description="The phantom cover also keeps every hull voxel within this distance of the previous frame's body (its parts' surfaces; -1 = none).")
     limb_reach_retry_margin: float = Field(default=0.05, ge=0, le=1, description="The straightened chain of the reach retry replaces the fitted one only when it holds more voxels, by more than this fraction times how far its end moves in limb lengths (one that goes elsewhere needs clearly more support: the woman's Y-pose phantom, docs/fitting.md); 0 = whenever it holds more.")
     knee_recentre: float = Field(default=2.0, ge=0, le=3, description="Beyond the paper: each knee is re-centred on the voxels in a sphere of this many thigh radii around it (bone length held), 0 = off.")
@@ -125,7 +124,7 @@ class FitConfig(StrictModel):
         """The fit ``bodypad track`` starts from: the phantom cover (keeping the previous body's volume) and the
         flank retry on. A recording's rig may see the player from fewer real directions than a ring of cameras
         (the Pose2Sim demo's four face each other in pairs: a third of its hull is phantom); on that demo the
-        pair measures 0.361 → 0.100 m (MediaPipe masks), 0.498 → 0.433 m (clip_mode) and 387 → 67 mm on its
+        pair measures 0.361 → 0.100 m (MediaPipe masks), 0.498 → 0.433 m (clip_mode) and 387 → 112 mm on its
         perfect silhouettes
         (docs/fitting.md, *2026-12-24*). The live pad keeps them off: on the synthetic ring's BVH motions the
         cover turns some tracks round (docs/fitting.md)."""

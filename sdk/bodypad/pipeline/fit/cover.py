@@ -19,7 +19,8 @@ from anything needed — is gone.
 
 Measured on the Pose2Sim demo's reference capsules carved through its own four cameras (perfect silhouettes,
 ``docs/track_reference_silhouettes.py``, docs/fitting.md *2026-12-24*): the tracker on the raw hull 387 mm; on
-the hull within 5 cm of the true body (an oracle) 112 mm; with the cover and the flank retry 67 mm.
+the hull within 5 cm of the true body (an oracle) 112 mm; with the cover's core and the flank retry 77 mm, and
+with ``bodypad track``'s recording fit (the previous body's volume kept too, ``near_m`` = 0) 112 mm.
 
 The numpy functions here are the definition; ``phantom_free(..., compiled=True)`` runs the same steps as
 loops compiled by numba (:mod:`bodypad.pipeline.fit._cover_nb`), the same voxels kept

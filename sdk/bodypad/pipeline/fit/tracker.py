@@ -203,11 +203,6 @@ class Tracker:
         st = self._state
         if not self.config.phantom_cover or self._cameras is None or st is None or not np.isfinite(st.joints).all():
             return None
-        if self.config.phantom_cover_max_tilt_deg < 180:
-            spine = st.joints[J["neck"]] - st.joints[J["pelvis"]]
-            up = float(spine[2]) / max(float(np.linalg.norm(spine)), 1e-9)
-            if up < np.cos(np.radians(self.config.phantom_cover_max_tilt_deg)):
-                return None
         from bodypad.pipeline.fit.cover import phantom_free
         from bodypad.pipeline.fit.labels import part_radii
 
