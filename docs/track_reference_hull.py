@@ -37,6 +37,25 @@ def outside_body(points: np.ndarray, ref: np.ndarray) -> np.ndarray:
     return d
 
 
+def load_demo(fit_overrides: dict | None = None):
+    """``(demo folder, rig, reference points (F, 21, 3), pad config with the fit overrides)``, or None without
+    the data (../shared/data or $BODYPAD_DATA)."""
+    from conftest import data_dir
+    import realclip as rc
+
+    from bodypad.io.rigfile import adapt_rig
+    from bodypad.models.config import load_config
+
+    d = data_dir()
+    if d is None or not (d / "pose2sim-demo").is_dir():
+        return None
+    demo = d / "pose2sim-demo"
+    rig = adapt_rig(rc.load_rig(demo), [(1080, 1920)] * 4)
+    config = load_config(None)
+    config = config.model_validate({**config.model_dump(), "fit": {**config.fit.model_dump(), **(fit_overrides or {})}})
+    return demo, rig, rc.load_reference(demo), config
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--grow", type=float, default=0.0, help="grow the reference body by this, metres")
@@ -47,31 +66,22 @@ def main() -> None:
     import json
 
     over = {k: json.loads(v) for k, v in (kv.split("=", 1) for kv in args.set)}
-    from conftest import data_dir
-    import realclip as rc
-
     from bodypad.cli.track import frame_record
     from bodypad.harness.track_metrics import compare_to_trc, read_trc
-    from bodypad.io.rigfile import adapt_rig
-    from bodypad.models.config import load_config
     from bodypad.models.config.carve import CarveConfig
     from bodypad.pipeline.carve import default_grid
     from bodypad.pipeline.run import Pipeline
     from bodypad.pipeline.types import Hull
     from bodypad.plugins import make_plugin_manager
 
-    d = data_dir()
-    if d is None or not (d / "pose2sim-demo").is_dir():
+    loaded = load_demo(over)
+    if loaded is None:
         print("real data not found: skipping")
         return
-    demo = d / "pose2sim-demo"
-    rig = adapt_rig(rc.load_rig(demo), [(1080, 1920)] * 4)
-    ref = rc.load_reference(demo)
+    demo, rig, ref, config = loaded
     grid = default_grid(rig, CarveConfig())
     ijk = np.stack(np.meshgrid(*[np.arange(k) for k in grid.shape], indexing="ij"), -1).reshape(-1, 3)
     centres = np.asarray(grid.lo) + (ijk + 0.5) * grid.voxel_m
-    config = load_config(None)
-    config = config.model_validate({**config.model_dump(), "fit": {**config.fit.model_dump(), **over}})
     pipe = Pipeline(rig, config, make_plugin_manager())
     records, sizes, rows = [], [], []
     frames_pic = {int(f) for f in args.frames.split(",")} if args.picture else set()

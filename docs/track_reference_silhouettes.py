@@ -38,26 +38,19 @@ def main() -> None:
     import logging
 
     logging.getLogger("bodypad").setLevel(logging.ERROR)  # the codec-padding notes of the rig
-    from conftest import data_dir
     import realclip as rc
 
     from bodypad.cli.track import frame_record
     from bodypad.harness.track_metrics import compare_to_trc, read_trc
-    from bodypad.io.rigfile import adapt_rig
-    from bodypad.models.config import load_config
     from bodypad.pipeline.run import Pipeline
     from bodypad.plugins import make_plugin_manager
-    from track_reference_hull import outside_body
+    from track_reference_hull import load_demo, outside_body
 
-    d = data_dir()
-    if d is None or not (d / "pose2sim-demo").is_dir():
+    loaded = load_demo(over)
+    if loaded is None:
         print("real data not found: skipping")
         return
-    demo = d / "pose2sim-demo"
-    rig = adapt_rig(rc.load_rig(demo), [(1080, 1920)] * 4)
-    ref = rc.load_reference(demo)
-    config = load_config(None)
-    config = config.model_validate({**config.model_dump(), "fit": {**config.fit.model_dump(), **over}})
+    demo, rig, ref, config = loaded
     pipe = Pipeline(rig, config, make_plugin_manager(), processes=0)
     frames_pic = {int(f) for f in args.frames.split(",")} if args.picture else set()
     records, sizes, far, rows = [], [], [], []

@@ -87,24 +87,18 @@ def camera_params(cam: Any) -> np.ndarray:
                            [float(cam.size[0]), float(cam.size[1])]])
 
 
-def _project_one(q: np.ndarray, X: np.ndarray, voxel_m: float) -> tuple[np.ndarray, ...]:
-    """One camera's (u, v, half, seen) of points ``X``: the OpenCV model of :meth:`Camera.project`, written
-    out element by element in a fixed order (a matrix product's order is BLAS's own) so that the compiled
-    twin computes the same bits."""
+def _project_one(cam: Any, q: np.ndarray, X: np.ndarray, voxel_m: float) -> tuple[np.ndarray, ...]:
+    """One camera's (u, v, half, seen) of points ``X``: :meth:`Camera.project`'s OpenCV model, with the
+    camera-frame and pixel products written out element by element in a fixed order (a matrix product's order is
+    BLAS's own) and the lens through :meth:`Camera.distort_normalised` (already element by element), so that the
+    compiled twin (``_cover_nb.project``, on ``q`` = :func:`camera_params`) computes the same bits."""
     x, y, z = X[:, 0], X[:, 1], X[:, 2]
     xc = q[0] * x + q[1] * y + q[2] * z + q[9]
     yc = q[3] * x + q[4] * y + q[5] * z + q[10]
     zc = q[6] * x + q[7] * y + q[8] * z + q[11]
     front = zc > 1e-6
     zs = np.where(front, zc, 1.0)
-    xn, yn = xc / zs, yc / zs
-    k1, k2, p1, p2, k3, k4, k5, k6, s1, s2, s3, s4 = (float(c) for c in q[17:29])
-    r2 = xn * xn + yn * yn
-    r4 = r2 * r2
-    r6 = r4 * r2
-    radial = (1 + k1 * r2 + k2 * r4 + k3 * r6) / (1 + k4 * r2 + k5 * r4 + k6 * r6)
-    xd = xn * radial + 2 * p1 * xn * yn + p2 * (r2 + 2 * xn * xn) + s1 * r2 + s2 * r4
-    yd = yn * radial + p1 * (r2 + 2 * yn * yn) + 2 * p2 * xn * yn + s3 * r2 + s4 * r4
+    xd, yd = cam.distort_normalised(np.stack([xc / zs, yc / zs], axis=1)).T
     u = q[12] * xd + q[13] * yd + q[14]
     v = q[15] * yd + q[16]
     with np.errstate(invalid="ignore"):
@@ -124,7 +118,7 @@ def project(cameras: Sequence[Any], centres: np.ndarray, voxel_m: float, *, cell
 
         u, v, half, seen = _cover_nb.project(params, centres, float(voxel_m))
     else:
-        parts = [_project_one(q, centres, float(voxel_m)) for q in params]
+        parts = [_project_one(cam, q, centres, float(voxel_m)) for cam, q in zip(cameras, params)]
         u, v, half, seen = (np.stack([p[i] for p in parts]) for i in range(4))
     c = len(cameras)
     px, nu, nv = np.ones(c), np.ones(c, np.int64), np.ones(c, np.int64)
