@@ -4,6 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
+from bodypad.harness.track_metrics import TRC_NAMES
+
 TINY = (64, 48)
 """Image size (width, height) of the tiny rigs and recordings."""
 
@@ -24,3 +28,22 @@ def assert_input_error(res: CliResult, *names: str) -> str:
     for n in names:
         assert n in lines[0], (n, lines[0])
     return lines[0]
+
+
+MARKERS = list(dict.fromkeys(TRC_NAMES.values()))
+
+
+def write_trc(path, frames: np.ndarray, markers: dict[str, np.ndarray]) -> None:
+    """A .trc as Pose2Sim writes it: 5 header lines, then ``Frame#  Time  X Y Z …`` rows (tab-separated)."""
+    names = list(markers)
+    head = ["PathFileType\t4\t(X/Y/Z)\tt.trc", "DataRate\tCameraRate\tNumFrames\tNumMarkers\tUnits",
+            f"60\t60\t{len(frames)}\t{len(names)}\tm", "Frame#\tTime\t" + "\t\t\t".join(names),
+            "\t\t" + "\t".join(f"{a}{k + 1}" for k in range(len(names)) for a in "XYZ")]
+    rows = []
+    for i, f in enumerate(frames):
+        cells = [str(f + 1), f"{f / 60.0}"]
+        for n in names:
+            p = markers[n][i]
+            cells += ["" if not np.isfinite(v) else repr(float(v)) for v in p]
+        rows.append("\t".join(cells))
+    path.write_text("\n".join(head + rows) + "\n", encoding="utf-8")

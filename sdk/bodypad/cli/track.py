@@ -49,6 +49,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="also save the views of one frame with silhouettes and the tracked skeleton drawn on them")
     p.add_argument("--overlay-frame", type=int, default=None, metavar="N",
                    help="frame for --overlay (default: the middle of the recording)")
+    p.add_argument("--reference", type=Path, default=None, metavar="REF.trc",
+                   help="also compare the track with this reference (.trc: e.g. Pose2Sim's triangulation or motion "
+                        "capture; row 'Frame# 1' is video frame 0, hand = wrist, foot = ankle) and print the per-point "
+                        "median distances; read before tracking, so a bad file stops the run at once")
+    p.add_argument("--reference-axes", default="2,0,1", metavar="I,J,K",
+                   help="which .trc column becomes world x, y, z (default 2,0,1: an OpenSim Y-up .trc in a z-up "
+                        "calibration's world, as Pose2Sim writes it)")
+    p.add_argument("--reference-json", type=Path, default=None, metavar="OUT.json",
+                   help="with --reference: also write the comparison as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
 
@@ -242,6 +251,7 @@ def run(args: argparse.Namespace) -> int:
         except ValueError:
             raise SourceError("offsets must be whole frame numbers", field="--offsets",
                               expected="comma-separated integers", got=args.offsets) from None
+    reference = _read_reference(args)  # before the videos: a bad reference must not cost a whole run
     for v in args.video:
         if not v.exists():
             raise SourceError("video not found", file=v)
@@ -266,7 +276,41 @@ def run(args: argparse.Namespace) -> int:
             tmp.unlink()
     print(f"bodypad track: {done} frames, {tracked} tracked ({100.0 * tracked / max(done, 1):.0f} %) → {args.out}",
           file=sys.stderr)
+    if reference is not None:
+        _report_reference(args, reference)
     return 0
+
+
+def _read_reference(args: argparse.Namespace) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+    """``--reference``'s frames and markers, checked (markers present), or None without it."""
+    from bodypad.errors import BodypadInputError
+    from bodypad.harness.track_metrics import check_markers, parse_axes, read_trc
+
+    if args.reference is None:
+        if args.reference_json is not None:
+            raise BodypadInputError("--reference-json needs --reference", field="--reference-json",
+                                    expected="--reference REF.trc as well", got=str(args.reference_json))
+        return None
+    frames, markers = read_trc(args.reference, axes=parse_axes(args.reference_axes))
+    check_markers(markers, args.reference)
+    return frames, markers
+
+
+def _report_reference(args: argparse.Namespace, reference: tuple[np.ndarray, dict[str, np.ndarray]]) -> None:
+    """Compare the written track with the reference: a table on stdout, and ``--reference-json``."""
+    from bodypad.harness.track_metrics import compare_to_trc, format_comparison, read_track
+
+    m = compare_to_trc(read_track(args.out), *reference)
+    print(format_comparison(m))
+    if args.reference_json is not None:
+        def finite(v: Any) -> Any:  # JSON has no NaN: a point never compared is null
+            if isinstance(v, dict):
+                return {k: finite(x) for k, x in v.items()}
+            return None if isinstance(v, float) and not np.isfinite(v) else v
+
+        out = {"reference": str(args.reference), "track": str(args.out), **finite(m)}
+        args.reference_json.parent.mkdir(parents=True, exist_ok=True)
+        args.reference_json.write_text(json.dumps(out, indent=2) + "\n", encoding="utf-8")
 
 
 def _count_frames(videos: list[Path]) -> int:

@@ -15,7 +15,8 @@ import numpy as np
 
 from bodypad.errors import BodypadInputError
 
-__all__ = ["TRC_NAMES", "COMPARED", "read_trc", "read_track", "compare_to_trc"]
+__all__ = ["TRC_NAMES", "COMPARED", "read_trc", "read_track", "compare_to_trc", "check_markers", "format_comparison",
+           "parse_axes"]
 
 TRC_NAMES: dict[str, str] = {
     "left_shoulder": "LShoulder", "right_shoulder": "RShoulder",
@@ -38,22 +39,72 @@ def read_trc(path: Path, *, axes: Sequence[int] = (2, 0, 1)) -> tuple[np.ndarray
     :param axes: which trc column becomes world x, y, z (default ``[Z, X, Y]``: Y-up → z-up).
     :return: ``(frame0, markers)``: ``frame0`` (F,) int video frame index of each row
         (``Frame# - 1``), ``markers`` name → (F, 3) float64 metres (NaN where blank).
+    :raises BodypadInputError: a missing or unreadable file, too short for a .trc, or a cell that is not a
+        number (naming the file and the line).
     """
-    lines = Path(path).read_text(encoding="utf-8", errors="replace").splitlines()
+    path = Path(path)
+    try:
+        lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError as exc:
+        raise BodypadInputError(f"cannot read the .trc file ({exc.strerror or exc})", file=path) from None
     if len(lines) < 6:
-        raise BodypadInputError("too short for a .trc file", file=path)
+        raise BodypadInputError("too short for a .trc file", file=path, expected="5 header lines and data rows",
+                                got=f"{len(lines)} lines")
     names = [n for n in lines[3].split("\t")[2:] if n.strip()]
+    if not names:
+        raise BodypadInputError("no marker names on the .trc file's fourth line", file=path,
+                                expected="Frame#, Time, then marker names", got=lines[3][:80])
     frames, rows = [], []
-    for ln in lines[5:]:
+    for k, ln in enumerate(lines[5:], start=6):
         cells = ln.split("\t")
         if len(cells) < 2 or not cells[0].strip():
             continue
-        frames.append(int(float(cells[0])) - 1)
-        vals = [float(c) if c.strip() else np.nan for c in cells[2:2 + 3 * len(names)]]
+        try:
+            frames.append(int(float(cells[0])) - 1)
+            vals = [float(c) if c.strip() else np.nan for c in cells[2:2 + 3 * len(names)]]
+        except ValueError:
+            bad = next(c for c in [cells[0], *cells[2:2 + 3 * len(names)]] if c.strip() and not _is_number(c))
+            raise BodypadInputError("a .trc cell is not a number", file=path, field=f"line {k}",
+                                    expected="numbers (or blank)", got=bad[:40]) from None
         vals += [np.nan] * (3 * len(names) - len(vals))
         rows.append(vals)
+    if not rows:
+        raise BodypadInputError("no data rows in the .trc file", file=path)
+    if sorted(int(a) for a in axes) != [0, 1, 2]:
+        raise BodypadInputError("the .trc axes must name each column once", field="axes",
+                                expected="a permutation of 0, 1, 2", got=",".join(str(a) for a in axes))
     data = np.asarray(rows, dtype=np.float64).reshape(len(rows), len(names), 3)[:, :, list(axes)]
     return np.asarray(frames, dtype=int), {n: data[:, i] for i, n in enumerate(names)}
+
+
+def _is_number(cell: str) -> bool:
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
+
+
+def parse_axes(text: str) -> tuple[int, int, int]:
+    """``"2,0,1"`` → (2, 0, 1): which .trc column becomes world x, y, z (:func:`read_trc`)."""
+    try:
+        axes = tuple(int(a) for a in text.split(","))
+    except ValueError:
+        axes = ()
+    if sorted(axes) != [0, 1, 2]:
+        raise BodypadInputError("the .trc axes must name each column once", field="--reference-axes",
+                                expected="a permutation of 0,1,2 such as 2,0,1", got=text)
+    return axes  # type: ignore[return-value]
+
+
+def check_markers(markers: dict[str, np.ndarray], path: Path | None = None, *,
+                  points: Sequence[str] = COMPARED) -> None:
+    """Raise :class:`BodypadInputError` naming the markers ``points`` need (:data:`TRC_NAMES`) that ``markers``
+    lacks (a reference of another marker set)."""
+    missing = [TRC_NAMES[p] for p in points if TRC_NAMES[p] not in markers]
+    if missing:
+        raise BodypadInputError("the reference lacks markers the comparison needs", file=path,
+                                expected=", ".join(TRC_NAMES[p] for p in points), got="missing " + ", ".join(missing))
 
 
 def read_track(path: Path) -> list[dict[str, Any]]:
@@ -85,4 +136,19 @@ def compare_to_trc(records: Iterable[dict[str, Any]], trc_frames: np.ndarray, ma
     tracked = sum(bool(r.get("tracked")) for r in recs)
     good = [v for v in med.values() if np.isfinite(v)]
     return {"frames": len(recs), "tracked": tracked, "tracked_fraction": tracked / max(len(recs), 1),
+            "compared_frames": max((len(d) for d in dists.values()), default=0),
             "per_point_median_m": med, "mean_of_medians_m": float(np.mean(good)) if len(good) == len(med) else float("nan")}
+
+
+def format_comparison(m: dict[str, Any]) -> str:
+    """A readable table of :func:`compare_to_trc`'s result (millimetres)."""
+
+    def mm(v: float) -> str:
+        return f"{1000.0 * v:6.0f}" if np.isfinite(v) else "     –"
+
+    lines = [f"against the reference: {m['tracked']} of {m['frames']} frames tracked "
+             f"({100.0 * m['tracked_fraction']:.0f} %), {m.get('compared_frames', 0)} compared",
+             "  point            marker     median distance, mm"]
+    lines += [f"  {p:16s} {TRC_NAMES.get(p, ''):10s} {mm(v)}" for p, v in m["per_point_median_m"].items()]
+    lines.append(f"  {'mean of medians':27s} {mm(m['mean_of_medians_m'])}")
+    return "\n".join(lines)
