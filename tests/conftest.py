@@ -19,6 +19,19 @@ def data_dir() -> Path | None:
     return None
 
 
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """The soak runs (``@pytest.mark.soak``, hours long) only when a ``-m`` expression names them (``-m soak``).
+
+    pyproject's ``addopts`` used to say ``-m 'not soak'``, but a ``-m`` on the command line replaces that one:
+    ``pytest -m "not slow"`` ran the 100,000-frame soak and timed out. Deselecting here holds for every ``-m``."""
+    if "soak" in (config.getoption("markexpr") or ""):
+        return
+    soak = [it for it in items if it.get_closest_marker("soak") is not None]
+    if soak:
+        config.hook.pytest_deselected(items=soak)
+        items[:] = [it for it in items if it.get_closest_marker("soak") is None]
+
+
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
     d = data_dir()
