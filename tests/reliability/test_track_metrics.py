@@ -72,6 +72,12 @@ def test_bad_trc_files_name_the_file_and_what_is_wrong(tmp_path) -> None:
     (tmp_path / "bad.trc").write_text("\n".join(text) + "\n")
     with pytest.raises(BodypadInputError, match=r"line 7.*abc|abc.*line 7"):
         read_trc(tmp_path / "bad.trc")
+    for frame in ("nan", "inf", "x1"):   # the frame number itself
+        lines = _good(tmp_path).read_text().splitlines()
+        lines[5] = frame + lines[5][1:]
+        (tmp_path / "f.trc").write_text("\n".join(lines) + "\n")
+        with pytest.raises(BodypadInputError, match=rf"line 6.*{frame}"):
+            read_trc(tmp_path / "f.trc")
     with pytest.raises(BodypadInputError, match="axes"):
         read_trc(_good(tmp_path), axes=(0, 0, 1))
     with pytest.raises(BodypadInputError, match="--reference-axes"):

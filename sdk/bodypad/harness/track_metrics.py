@@ -62,8 +62,8 @@ def read_trc(path: Path, *, axes: Sequence[int] = (2, 0, 1)) -> tuple[np.ndarray
         try:
             frames.append(int(float(cells[0])) - 1)
             vals = [float(c) if c.strip() else np.nan for c in cells[2:2 + 3 * len(names)]]
-        except ValueError:
-            bad = next(c for c in [cells[0], *cells[2:2 + 3 * len(names)]] if c.strip() and not _is_number(c))
+        except (ValueError, OverflowError):   # OverflowError: a frame number of inf
+            bad = next((c for c in cells[2:2 + 3 * len(names)] if c.strip() and not _is_number(c)), cells[0])
             raise BodypadInputError("a .trc cell is not a number", file=path, field=f"line {k}",
                                     expected="numbers (or blank)", got=bad[:40]) from None
         vals += [np.nan] * (3 * len(names) - len(vals))
