@@ -1,4 +1,4 @@
-"""``bodypad track``: bad input exits 2; on the real Pose2Sim demo it tracks against the reference .trc."""
+"""``bodypad track``: bad input exits 2; on the real Pose2Sim demo it tracks, and is measured against the reference .trc."""
 
 from __future__ import annotations
 
@@ -29,18 +29,24 @@ def test_a_video_count_that_does_not_match_the_calibration_is_bad_input(pose2sim
     assert code == 2 and "4" in err and "Traceback" not in err
 
 
+KNOWN_DEFECT = ("known defect (issue 7 open): all 100 frames are tracked, but with the recording fit (the phantom cover "
+                "and the flank retry, 24 Dec) the skeleton is 0.100 m off the reference with personseg (MediaPipe) masks "
+                "and 0.43 m with clip_mode (its ghost is in every view); target 0.08 m. --segmenter auto: personseg where "
+                "MediaPipe is installed, else clip_mode (docs/tracking-recordings.md)")
+
+
 @pytest.mark.slow
 @pytest.mark.realdata
-@pytest.mark.xfail(strict=True, reason="known defect (issue 7 open): all 100 frames are tracked, but with the recording "
-                                       "fit (the phantom cover and the flank retry, 24 Dec) the skeleton is 0.100 m off the "
-                                       "reference with personseg (MediaPipe) masks and 0.43 m with clip_mode (its ghost is in "
-                                       "every view); target 0.08 m. --segmenter auto: personseg where MediaPipe is installed, "
-                                       "else clip_mode (docs/tracking-recordings.md)")
 def test_pose2sim_demo_is_tracked_close_to_its_reference(pose2sim_demo, tmp_path):
-    out = tmp_path / "track.jsonl"
+    """Hard: every frame written as CONVENTIONS §5 says, ≥ 80 % tracked, the overlay saved, and ``--reference``'s
+    report equal to the comparison of the written track. Then issue 7's bound (0.080 m): xfail while it is not met
+    (one run of the clip for both; the format checks are not behind the xfail)."""
+    out, ref_json = tmp_path / "track.jsonl", tmp_path / "reference.json"
     videos = sorted((pose2sim_demo / "videos").glob("cam0*.mp4"))
+    trc = next((pose2sim_demo / "reference").glob("*.trc"))
     args = ["track", "--calibration", str(pose2sim_demo / "calibration" / "Calib.qca.txt"), "--out", str(out),
-            "--quiet", "--overlay", str(tmp_path / "overlay.png")]
+            "--quiet", "--overlay", str(tmp_path / "overlay.png"), "--reference", str(trc),
+            "--reference-json", str(ref_json)]
     for v in videos:
         args += ["--video", str(v)]
     assert main(args) == 0
@@ -50,12 +56,17 @@ def test_pose2sim_demo_is_tracked_close_to_its_reference(pose2sim_demo, tmp_path
         assert set(r) == {"frame", "t", "tracked", "joints", "pose", "events"}
         assert (len(r["joints"]) == 15) == r["tracked"]
     json.dumps(records)
-    frames, markers = read_trc(next((pose2sim_demo / "reference").glob("*.trc")))
+    frames, markers = read_trc(trc)
     m = compare_to_trc(records, frames, markers)
     assert m["tracked_fraction"] >= 0.8, m
-    assert m["mean_of_medians_m"] <= 0.080, m
     assert set(m["per_point_median_m"]) == set(COMPARED)
+    reported = json.loads(ref_json.read_text())
+    assert reported["reference"] == str(trc) and reported["compared_frames"] == m["compared_frames"] > 0
+    assert reported["per_point_median_m"] == pytest.approx(m["per_point_median_m"])
+    assert reported["mean_of_medians_m"] == pytest.approx(m["mean_of_medians_m"])
     assert (tmp_path / "overlay.png").stat().st_size > 0
+    if not m["mean_of_medians_m"] <= 0.080:
+        pytest.xfail(f"{KNOWN_DEFECT} — measured {1000 * m['mean_of_medians_m']:.0f} mm")
 
 
 def test_a_config_file_changes_only_what_it_names_of_the_recordings_segmentation(tmp_path):
