@@ -43,6 +43,7 @@ def read_trc(path: Path, *, axes: Sequence[int] = (2, 0, 1)) -> tuple[np.ndarray
         number (naming the file and the line).
     """
     path = Path(path)
+    _check_axes(tuple(axes), "axes")
     try:
         lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
     except OSError as exc:
@@ -59,30 +60,22 @@ def read_trc(path: Path, *, axes: Sequence[int] = (2, 0, 1)) -> tuple[np.ndarray
         cells = ln.split("\t")
         if len(cells) < 2 or not cells[0].strip():
             continue
+        cell = cells[0]
         try:
-            frames.append(int(float(cells[0])) - 1)
-            vals = [float(c) if c.strip() else np.nan for c in cells[2:2 + 3 * len(names)]]
+            frame = int(float(cell)) - 1
+            vals = []
+            for cell in cells[2:2 + 3 * len(names)]:
+                vals.append(float(cell) if cell.strip() else np.nan)
         except (ValueError, OverflowError):   # OverflowError: a frame number of inf
-            bad = next((c for c in cells[2:2 + 3 * len(names)] if c.strip() and not _is_number(c)), cells[0])
             raise BodypadInputError("a .trc cell is not a number", file=path, field=f"line {k}",
-                                    expected="numbers (or blank)", got=bad[:40]) from None
+                                    expected="numbers (or blank)", got=cell[:40]) from None
+        frames.append(frame)
         vals += [np.nan] * (3 * len(names) - len(vals))
         rows.append(vals)
     if not rows:
         raise BodypadInputError("no data rows in the .trc file", file=path)
-    if sorted(int(a) for a in axes) != [0, 1, 2]:
-        raise BodypadInputError("the .trc axes must name each column once", field="axes",
-                                expected="a permutation of 0, 1, 2", got=",".join(str(a) for a in axes))
     data = np.asarray(rows, dtype=np.float64).reshape(len(rows), len(names), 3)[:, :, list(axes)]
     return np.asarray(frames, dtype=int), {n: data[:, i] for i, n in enumerate(names)}
-
-
-def _is_number(cell: str) -> bool:
-    try:
-        float(cell)
-    except ValueError:
-        return False
-    return True
 
 
 def parse_axes(text: str) -> tuple[int, int, int]:
@@ -91,10 +84,15 @@ def parse_axes(text: str) -> tuple[int, int, int]:
         axes = tuple(int(a) for a in text.split(","))
     except ValueError:
         axes = ()
-    if sorted(axes) != [0, 1, 2]:
-        raise BodypadInputError("the .trc axes must name each column once", field="--reference-axes",
-                                expected="a permutation of 0,1,2 such as 2,0,1", got=text)
+    _check_axes(axes, "--reference-axes", text)
     return axes  # type: ignore[return-value]
+
+
+def _check_axes(axes: tuple, field: str, got: str | None = None) -> None:
+    if sorted(axes) != [0, 1, 2]:
+        raise BodypadInputError("the .trc axes must name each column once", field=field,
+                                expected="a permutation of 0,1,2 such as 2,0,1",
+                                got=got if got is not None else ",".join(str(a) for a in axes))
 
 
 def check_markers(markers: dict[str, np.ndarray], path: Path | None = None, *,
