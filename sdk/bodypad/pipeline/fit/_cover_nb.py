@@ -3,9 +3,9 @@
 Why compiled: the definition builds every voxel's cell list (a few per camera), then visits the voxels one by
 one — ~100 ms a frame for a 14 000-voxel hull in numpy and a Python loop, against the fitter's ~5 ms budget.
 Here one pass per step: the bones' distances (the fitter's segment distance, :func:`compiled._seg_d2`, the
-same operations), the cells of each voxel's square recomputed where needed instead of stored (the same
-floor / clip as the definition), the greedy visit, and the growing back by scanning each voxel's
-neighbourhood in a dense box. No ``fastmath``: the same floating-point operations, the same results.
+same operations), each voxel's cells that hold a voxel's centre listed once, as the definition's
+``footprint_cells`` lists them (the same floor / clip, int32 cell ids), the greedy visit over those lists, and
+the growing back by scanning each voxel's neighbourhood in a dense box. No ``fastmath``: the same floating-point operations, the same results.
 """
 
 from __future__ import annotations
@@ -107,42 +107,46 @@ def _cover(U, V, Hf, seen, inv, nu, nv, order, ijk, grow):
         base[k + 1] = base[k] + nu[k] * nv[k]
     inside = np.zeros(base[c], np.bool_)
     box = np.zeros((n, c, 4), np.int32)  # each voxel's cell square per camera (u0, u1, v0, v1); u1 < u0: unseen
+    start = np.zeros(n + 1, np.int64)   # an upper bound of each voxel's cells first: its squares' areas
     for i in range(n):
+        area = 0
         for k in range(c):
             if seen[k, i]:
                 inside[base[k] + int(math.floor(V[k, i] * inv[k])) * nu[k] + int(math.floor(U[k, i] * inv[k]))] = True
                 u0, u1, v0, v1 = _box(U[k, i], V[k, i], Hf[k, i], inv[k], nu[k], nv[k])
                 box[i, k, 0], box[i, k, 1], box[i, k, 2], box[i, k, 3] = u0, u1, v0, v1
+                area += (u1 - u0 + 1) * (v1 - v0 + 1)
             else:
                 box[i, k, 0], box[i, k, 1] = 1, 0
+        start[i + 1] = start[i] + area
+    # each voxel's cells that hold a voxel's centre, listed once (camera, row, column: the definition's order),
+    # so that the visit below reads a short list instead of re-scanning the squares
+    cells = np.empty(start[n], np.int32)
+    stop = np.empty(n, np.int64)
     count = np.zeros(base[c], np.int32)
     for i in range(n):
+        w = start[i]
         for k in range(c):
             for y in range(box[i, k, 2], box[i, k, 3] + 1):
                 row = base[k] + y * nu[k]
                 for x in range(box[i, k, 0], box[i, k, 1] + 1):
                     if inside[row + x]:
                         count[row + x] += 1
+                        cells[w] = row + x
+                        w += 1
+        stop[i] = w
     core = np.ones(n, np.bool_)
     for q in range(n):
         i = order[q]
         drop = True
-        for k in range(c):
-            for y in range(box[i, k, 2], box[i, k, 3] + 1):
-                row = base[k] + y * nu[k]
-                for x in range(box[i, k, 0], box[i, k, 1] + 1):
-                    if inside[row + x] and count[row + x] <= 1:
-                        drop = False
-            if not drop:
+        for w in range(start[i], stop[i]):
+            if count[cells[w]] <= 1:
+                drop = False
                 break
         if drop:
             core[i] = False
-            for k in range(c):
-                for y in range(box[i, k, 2], box[i, k, 3] + 1):
-                    row = base[k] + y * nu[k]
-                    for x in range(box[i, k, 0], box[i, k, 1] + 1):
-                        if inside[row + x]:
-                            count[row + x] -= 1
+            for w in range(start[i], stop[i]):
+                count[cells[w]] -= 1
     if grow <= 0 or n == 0:
         return core
     lo = np.empty(3, np.int64)
