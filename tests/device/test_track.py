@@ -29,10 +29,10 @@ def test_a_video_count_that_does_not_match_the_calibration_is_bad_input(pose2sim
     assert code == 2 and "4" in err and "Traceback" not in err
 
 
-KNOWN_DEFECT = ("known defect (issue 7 open): all 100 frames are tracked, but with the recording fit (the phantom cover "
-                "and the flank retry, 24 Dec) the skeleton is 0.100 m off the reference with personseg (MediaPipe) masks "
-                "and 0.43 m with clip_mode (its ghost is in every view); target 0.08 m. --segmenter auto: personseg where "
-                "MediaPipe is installed, else clip_mode (docs/tracking-recordings.md)")
+KNOWN_DEFECT = ("known defect (issue 7 open): all 100 frames are tracked, but with the recording fit (the phantom cover, "
+                "the flank retry and a lower front/back threshold, 24 Dec) the skeleton is 0.098 m off the reference with "
+                "personseg (MediaPipe) masks and 0.40 m with clip_mode (its ghost is in every view); target 0.08 m. "
+                "--segmenter auto: personseg where MediaPipe is installed, else clip_mode (docs/tracking-recordings.md)")
 
 
 @pytest.mark.slow
@@ -93,7 +93,8 @@ def test_a_config_file_changes_only_what_it_names_of_the_recordings_segmentation
 
 def test_a_recording_is_fitted_with_the_phantom_cover_unless_its_config_says_otherwise(tmp_path):
     # bodypad track's fit is FitConfig.for_recording() (the phantom cover, keeping the previous body's volume,
-    # and the flank retry); the live pad's default is the paper's path. A config file's own fit fields win.
+    # the flank retry, and a lower front/back flip threshold); the live pad's default is the paper's path. A config
+    # file's own fit fields win.
     from bodypad.cli.track import recording_config
     from bodypad.models.config import PadConfig
     from bodypad.models.config.fit import FitConfig
@@ -102,6 +103,8 @@ def test_a_recording_is_fitted_with_the_phantom_cover_unless_its_config_says_oth
     assert not live.phantom_cover and live.arm_flank_retry == 0
     cfg, _ = recording_config(None)
     assert cfg.fit == FitConfig.for_recording() and cfg.fit.phantom_cover and cfg.fit.arm_flank_retry > 0
+    # with the cover only the front/back votes turn a mirrored body back: a lower bar than the live pad's
+    assert cfg.fit.facing_flip_votes < live.facing_flip_votes
     off = tmp_path / "off.toml"
     off.write_text("[fit]\nphantom_cover = false\nstature_to_the_voxel = true\n")
     cfg, _ = recording_config(off)

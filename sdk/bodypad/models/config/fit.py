@@ -126,6 +126,10 @@ class FitConfig(StrictModel):
         (the Pose2Sim demo's four face each other in pairs: a third of its hull is phantom); on that demo the
         pair measures 0.361 → 0.100 m (MediaPipe masks), 0.498 → 0.433 m (clip_mode) and 387 → 112 mm on its
         perfect silhouettes
-        (docs/fitting.md, *2026-12-24*). The live pad keeps them off: on the synthetic ring's BVH motions the
-        cover turns some tracks round (docs/fitting.md)."""
-        return cls(phantom_cover=True, phantom_cover_near_m=0.0, arm_flank_retry=0.5)
+        (docs/fitting.md, *2026-12-24*). With the cover the voxels kept are those the last skeleton explains, so a
+        body turned round by a fast turn is turned back only by the front/back votes, which in a walk hover just
+        short of the default threshold: ``facing_flip_votes`` is 6 here (the synthetic woman's walk 105.6 → 50.8 mm,
+        the Pose2Sim demo 100 → 98 mm; docs/fitting.md, *2026-12-24, third session*). The live pad keeps all three
+        off: on the synthetic ring's BVH motions the cover still turns some tracks round, and it costs more than
+        the rest of the fit (docs/fitting.md)."""
+        return cls(phantom_cover=True, phantom_cover_near_m=0.0, arm_flank_retry=0.5, facing_flip_votes=6.0)
