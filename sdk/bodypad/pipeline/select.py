@@ -43,6 +43,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+# at import, not in the first frame that has voxels: importing scipy.ndimage takes ~0.5 s, a stall on the
+# processing thread just as the player walks in (tests/device/test_no_import_in_a_frame.py)
+from scipy import ndimage
 
 from bodypad.models.grid import VoxelGridSpec
 from bodypad.pipeline.types import FitResult, Hull
@@ -103,8 +106,6 @@ class PlayerSelector:
     # ------------------------------------------------------------------ selection
     def _components(self, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, int]:
         """Component label (1…n) of each voxel's floor cell (i, j), 8-connected, and n."""
-        from scipy import ndimage
-
         sx, sy = self.shape[0], self.shape[1]
         cell = i * sy + j  # flat cell index: one fancy index instead of two
         occ = np.zeros(sx * sy, bool)
