@@ -30,7 +30,7 @@ PROBE = textwrap.dedent("""
     for fs in MemoryBackend(world.rig, frames, fps=world.fps):
         r = pipe.process(fs)
         tracked += bool(r.fit is not None and r.fit.tracked)
-    print(json.dumps({"tracked": tracked, "frames": len(frames), "new": sorted(set(sys.modules) - before)}))
+    print(json.dumps({"tracked": tracked, "new": sorted(set(sys.modules) - before)}))
 """)
 
 

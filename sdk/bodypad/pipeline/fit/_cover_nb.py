@@ -5,7 +5,8 @@ one — ~100 ms a frame for a 14 000-voxel hull in numpy and a Python loop, agai
 Here one pass per step: the bones' distances (the fitter's segment distance, :func:`compiled._seg_d2`, the
 same operations), each voxel's cells that hold a voxel's centre listed once, as the definition's
 ``footprint_cells`` lists them (the same floor / clip, int32 cell ids), the greedy visit over those lists, and
-the growing back by scanning each voxel's neighbourhood in a dense box. No ``fastmath``: the same floating-point operations, the same results.
+the growing back by scanning each voxel's neighbourhood in a dense box. No ``fastmath``: the same floating-point
+operations, the same results.
 """
 
 from __future__ import annotations
